@@ -1,0 +1,1 @@
+"""leafjax: meta-learning to imitate flawed demonstrations (LeaF) in JAX + MJX."""

@@ -1,0 +1,66 @@
+"""The learned imitation procedure: K inner SGD steps with per-parameter learned rates.
+
+``theta_{k+1} = theta_k - alpha_k * clip(grad_theta L_phi(theta_k, demo_{k mod n_demos}))``.
+The inner gradient stays in the graph, so the meta-gradient is second order unless
+``first_order`` drops it (ablation).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from leafjax.demos import Demos
+from leafjax.losses import AdaptationLoss
+
+
+@struct.dataclass
+class MetaParams:
+    """Everything meta-learned: the initialisation, the inner rates and the loss parameters."""
+
+    theta: Any  # policy parameters
+    alpha: Any  # like theta, every leaf with a leading [inner_steps] axis
+    phi: Any  # adaptation-loss parameters ({} for l2)
+
+
+def init_alpha(theta, inner_steps: int, value: float):
+    """One learning rate per parameter and per inner step, all starting at ``value``."""
+    return jax.tree.map(lambda p: jnp.full((inner_steps, *p.shape), value, p.dtype), theta)
+
+
+def clip_by_global_norm(tree, max_norm: float):
+    """``tree`` scaled so its global L2 norm is at most ``max_norm`` (differentiable at 0)."""
+    sq = sum(jnp.sum(x**2) for x in jax.tree.leaves(tree))
+    norm = jnp.sqrt(sq + 1e-12)
+    scale = jnp.minimum(1.0, max_norm / norm)
+    return jax.tree.map(lambda x: x * scale, tree)
+
+
+def make_adapt(policy_mean: Callable, loss: AdaptationLoss, grad_clip: float, first_order: bool):
+    """Returns ``adapt(meta, demos [K, T, ...], steps) -> theta'`` (``steps`` static)."""
+
+    def inner_loss(theta, phi, demo: Demos) -> jax.Array:
+        return loss.value(phi, demo, policy_mean(theta, demo.obs))
+
+    def adapt(meta: MetaParams, demos: Demos, steps: int):
+        n_alpha = jax.tree.leaves(meta.alpha)[0].shape[0]
+        if steps > n_alpha:
+            raise ValueError(f"{steps} inner steps asked for, but alpha was meta-learned for {n_alpha}")
+        n_demos = demos.mask.shape[0]
+
+        def step(theta, xs):
+            alpha_k, k = xs
+            demo = jax.tree.map(lambda x: x[k % n_demos], demos)
+            grad = clip_by_global_norm(jax.grad(inner_loss)(theta, meta.phi, demo), grad_clip)
+            if first_order:
+                grad = jax.lax.stop_gradient(grad)
+            return jax.tree.map(lambda p, a, g: p - a * g, theta, alpha_k, grad), None
+
+        alpha = jax.tree.map(lambda a: a[:steps], meta.alpha)
+        theta, _ = jax.lax.scan(step, meta.theta, (alpha, jnp.arange(steps)))
+        return theta
+
+    return adapt

@@ -1,0 +1,115 @@
+"""The run configuration: frozen, typed, one source of defaults.  The CLIs are generated from it.
+
+Shape-changing fields (hidden sizes, batch sizes, step counts) are static under jit; nothing
+derived is written back into a config.  Presets live in :mod:`leafjax.presets`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+
+@dataclass(frozen=True)
+class DataConfig:
+    """Which demonstrations: a task family, a flaw and its parameters, and the dataset size."""
+
+    family: str = "point_nav"
+    """task family (see `python -m leafjax.presets`)"""
+    flaw: str = "biased"
+    """perfect | biased | noisy | truncated | gesture | mixed"""
+    bias: float = 0.10
+    """biased: length of the aim offset (m); its direction is drawn once per dataset"""
+    action_noise: float = 0.1
+    """noisy: std of the Gaussian noise added to each executed action (action units)"""
+    aim_noise: float = 0.02
+    """noisy: std of a random per-demo aim offset (m)"""
+    steps_left: int = 30
+    """truncated: demo steps kept from the start; the rest is padded and masked"""
+    n_tasks: int = 1000
+    """tasks in the dataset, split by task into 5 folds"""
+    n_demos: int = 4
+    """demonstrations per task"""
+    seed: int = 0
+    """dataset seed (tasks, start states, bias direction, noise)"""
+
+
+@dataclass(frozen=True)
+class Config:
+    """One training run of a method on a dataset."""
+
+    data: DataConfig = field(default_factory=DataConfig)
+    method: str = "leaf-l2"
+    """leaf-l2 | leaf-metric | bc-few"""
+    seed: int = 0
+    """training seed (initialisation, task batches, rollouts)"""
+    iterations: int = 100
+    """meta-iterations (each: adapt, roll out, n_meta updates)"""
+    heldout_fold: int = 4
+    """the fold never used for training; eval.py's default fold"""
+
+    # policy
+    hidden: tuple[int, ...] = (64, 64, 64, 64)
+    """policy MLP hidden sizes (tanh)"""
+    mean_init_scale: float = 0.01
+    """scale of the mean head's initial weights"""
+    init_log_std: float = -1.0
+    """initial log-std of the Gaussian policy"""
+
+    # inner loop (the learned imitation procedure)
+    inner_steps: int = 4
+    """inner SGD steps; step k uses demo k mod n_demos"""
+    inner_lr: float = 0.05
+    """initial value of every per-parameter inner learning rate alpha"""
+    inner_grad_clip: float = 1.0
+    """global-norm clip of each inner gradient"""
+    first_order: bool = False
+    """drop second-order terms of the meta-gradient (ablation only)"""
+    loss_hidden: int = 64
+    """hidden width of the learned adaptation loss (metric)"""
+
+    # outer loop (PPO on the adapted policy)
+    tasks_per_batch: int = 20
+    """tasks per meta-batch"""
+    envs_per_task: int = 40
+    """parallel episodes of each task's adapted policy per iteration"""
+    n_meta: int = 100
+    """AdamW steps per rollout batch, each re-adapting"""
+    meta_lr: float = 0.01
+    weight_decay: float = 1e-4
+    meta_grad_clip: float = 1.0
+    ppo_clip: float = 0.2
+    entropy_coef: float = 0.01
+    gamma: float = 0.995
+    gae_lambda: float = 0.97
+    baseline_reg: float = 1e-3
+    """ridge coefficient of the per-task linear feature baseline"""
+
+    # behaviour cloning (bc-few baseline)
+    bc_steps: int = 500
+    bc_lr: float = 3e-3
+
+    # bookkeeping
+    checkpoint_every: int = 10
+    """iterations between checkpoints (and one at the end)"""
+    keep_checkpoints: int = 3
+    data_dir: str = "data"
+    """where datasets are generated and cached"""
+
+
+def to_dict(cfg: Config) -> dict[str, Any]:
+    return dataclasses.asdict(cfg)
+
+
+def from_dict(d: dict[str, Any]) -> Config:
+    """Rebuilds a Config written by :func:`to_dict`; unknown keys are an error."""
+    d = dict(d)
+    data = DataConfig(**d.pop("data"))
+    d["hidden"] = tuple(d["hidden"])
+    return Config(data=data, **d)
+
+
+def to_json(cfg: Config) -> str:
+    return json.dumps(to_dict(cfg), indent=2, sort_keys=True)

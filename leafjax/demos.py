@@ -1,0 +1,323 @@
+"""Demonstrations: flaw functions, the recorder, the 5-fold dataset on disk and its loader.
+
+A demo is recorded by rolling a scripted expert out in MJX with the flaw applied per demo:
+``biased`` aims at goal + delta (|delta| fixed, direction drawn once per dataset), ``noisy`` adds
+Gaussian action noise and a random per-demo aim offset, ``truncated`` masks every step from
+``steps_left`` on, ``gesture`` uses the family's gesture controller, ``mixed`` draws one of the
+family's flaws per demo.
+
+On disk a dataset is a folder: ``metadata.json`` and ``fold_{k}.npz`` for k in 0..4, each with
+``task.<field>`` [N, ...], ``task_id`` [N], ``obs`` [N, K, T, obs], ``actions`` [N, K, T, act],
+``mask`` [N, K, T] and ``success`` [N, K] (whether that demo achieved its task).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import zipfile
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from leafjax.config import DataConfig
+from tasks.base import TaskFamily
+
+SCHEMA_VERSION = 1
+N_FOLDS = 5
+FLAWS = {
+    "perfect": "the expert's trajectory",
+    "biased": "the expert aims at goal + delta; |delta| fixed, direction drawn once per dataset",
+    "noisy": "Gaussian action noise plus a random per-demo aim offset",
+    "truncated": "steps from steps_left on removed (padded and masked)",
+    "gesture": "points at the goal without doing the task (3D families)",
+    "mixed": "each demo draws one of the family's flaws",
+}
+_MIXABLE = ("perfect", "biased", "noisy", "truncated", "gesture")
+
+
+class DemoError(ValueError):
+    """A demonstration file that cannot be used; the message names the file and the field."""
+
+
+@struct.dataclass
+class Demos:
+    """Demonstrations of one or more tasks: leading axes [..., K demos, T steps]."""
+
+    obs: jax.Array  # [..., K, T, obs]
+    actions: jax.Array  # [..., K, T, act]
+    mask: jax.Array  # [..., K, T] bool, False past a truncation
+
+
+@struct.dataclass
+class DemoSet:
+    """Tasks with their demos, as stored in folds: leading axis N tasks."""
+
+    task: object  # family Task pytree, leaves [N, ...]
+    task_id: jax.Array  # [N] int, the task's index in the whole dataset
+    demos: Demos  # leaves [N, K, T, ...]
+    success: jax.Array  # [N, K] bool
+
+    @property
+    def n_tasks(self) -> int:
+        return int(self.task_id.shape[0])
+
+
+@struct.dataclass
+class DemoFlaw:
+    """The flaw of one demo, as the recorder applies it."""
+
+    aim_offset: jax.Array  # [goal_dim] m
+    action_noise: jax.Array  # [] std of per-step action noise
+    steps_left: jax.Array  # [] int, steps kept
+    gesture: jax.Array  # [] bool, use the family's gesture controller
+
+
+# ---- pure flaw functions --------------------------------------------------------------------
+def bias_vector(key: jax.Array, length: float, dim: int) -> jax.Array:
+    """A vector of the given length in a uniformly random direction, ``[dim]``."""
+    v = jax.random.normal(key, (dim,))
+    return length * v / jnp.linalg.norm(v)
+
+
+def noisy_action(action: jax.Array, key: jax.Array, std: jax.Array) -> jax.Array:
+    """``action`` plus N(0, std^2) noise, clipped to the action box [-1, 1]."""
+    return jnp.clip(action + std * jax.random.normal(key, action.shape), -1.0, 1.0)
+
+
+def truncate(demos: Demos, steps_left: jax.Array) -> Demos:
+    """Keeps steps ``t < steps_left`` of each demo ``[T, ...]``; later steps are zeroed and masked."""
+    keep = (jnp.arange(demos.mask.shape[-1]) < steps_left) & demos.mask
+    return Demos(
+        obs=jnp.where(keep[..., None], demos.obs, 0.0),
+        actions=jnp.where(keep[..., None], demos.actions, 0.0),
+        mask=keep,
+    )
+
+
+def family_flaws(family: TaskFamily) -> tuple[str, ...]:
+    """The flaws this family supports (gesture needs a ``gesture`` controller)."""
+    has_gesture = hasattr(family, "gesture")
+    return tuple(f for f in FLAWS if f != "gesture" or has_gesture)
+
+
+def check_flaw(family: TaskFamily, flaw: str) -> None:
+    valid = family_flaws(family)
+    if flaw not in valid:
+        raise DemoError(f"flaw {flaw!r} is not available for family {family.name!r}; valid: {', '.join(valid)}")
+
+
+def _single_flaw(kind: str, cfg: DataConfig, key: jax.Array, bias: jax.Array, horizon: int) -> DemoFlaw:
+    zero = jnp.zeros_like(bias)
+    aim = {"biased": bias, "noisy": cfg.aim_noise * jax.random.normal(key, bias.shape)}.get(kind, zero)
+    return DemoFlaw(
+        aim_offset=aim,
+        action_noise=jnp.asarray(cfg.action_noise if kind == "noisy" else 0.0),
+        steps_left=jnp.asarray(cfg.steps_left if kind == "truncated" else horizon),
+        gesture=jnp.asarray(kind == "gesture"),
+    )
+
+
+def draw_flaw(family: TaskFamily, cfg: DataConfig, key: jax.Array, bias: jax.Array) -> DemoFlaw:
+    """The flaw of one demo; for ``mixed``, one of the family's flaws drawn uniformly."""
+    key_kind, key_param = jax.random.split(key)
+    if cfg.flaw != "mixed":
+        return _single_flaw(cfg.flaw, cfg, key_param, bias, family.horizon)
+    kinds = [k for k in _MIXABLE if k in family_flaws(family)]
+    options = [_single_flaw(k, cfg, key_param, bias, family.horizon) for k in kinds]
+    choice = jax.random.randint(key_kind, (), 0, len(kinds))
+    return jax.tree.map(lambda *xs: jnp.stack(xs)[choice], *options)
+
+
+# ---- recording ------------------------------------------------------------------------------
+def record_demo(family: TaskFamily, task, flaw: DemoFlaw, key: jax.Array) -> tuple[Demos, jax.Array]:
+    """Rolls the (flawed) expert out for one episode of ``task``: ``Demos`` [T, ...] and success."""
+    key_reset, key_noise = jax.random.split(key)
+    uses_gesture = hasattr(family, "gesture")
+
+    def body(state, key_t):
+        action = family.expert(state, task, flaw.aim_offset)
+        if uses_gesture:
+            action = jnp.where(flaw.gesture, family.gesture(state, task, flaw.aim_offset), action)
+        action = noisy_action(action, key_t, flaw.action_noise)
+        return family.step(state, action), (state.obs, action)
+
+    state = family.reset_to_task(key_reset, task)
+    keys = jax.random.split(key_noise, family.horizon)
+    final, (obs, actions) = jax.lax.scan(body, state, keys)
+    demos = Demos(obs=obs, actions=actions, mask=jnp.ones(family.horizon, bool))
+    return truncate(demos, flaw.steps_left), family.success(final)
+
+
+def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
+    """Samples ``cfg.n_tasks`` tasks and records ``cfg.n_demos`` flawed demos of each."""
+    check_flaw(family, cfg.flaw)
+    key = jax.random.PRNGKey(cfg.seed)
+    key_tasks, key_bias, key_flaw, key_demo = jax.random.split(key, 4)
+    bias = bias_vector(key_bias, cfg.bias, family.goal_dim)
+    tasks = jax.vmap(family.sample_task)(jax.random.split(key_tasks, cfg.n_tasks))
+    shape = (cfg.n_tasks, cfg.n_demos)
+    flaws = jax.vmap(jax.vmap(lambda k: draw_flaw(family, cfg, k, bias)))(
+        jax.random.split(key_flaw, shape)
+    )
+    per_task = jax.vmap(lambda task, f, k: record_demo(family, task, f, k), in_axes=(None, 0, 0))
+    record = jax.jit(jax.vmap(per_task))
+    demos, success = record(tasks, flaws, jax.random.split(key_demo, shape))
+    return DemoSet(task=tasks, task_id=jnp.arange(cfg.n_tasks), demos=demos, success=success)
+
+
+def fold_of(task_id: np.ndarray) -> np.ndarray:
+    """The fold of each task: tasks are dealt round-robin, so no task is in two folds."""
+    return np.asarray(task_id) % N_FOLDS
+
+
+def split_folds(demo_set: DemoSet) -> list[DemoSet]:
+    folds = fold_of(np.asarray(demo_set.task_id))
+    return [jax.tree.map(lambda x, k=k: np.asarray(x)[folds == k], demo_set) for k in range(N_FOLDS)]
+
+
+# ---- disk format ----------------------------------------------------------------------------
+def dataset_name(cfg: DataConfig) -> str:
+    """A folder name that changes whenever anything that shapes the demos changes."""
+    digest = hashlib.sha256(json.dumps(dataclasses.asdict(cfg), sort_keys=True).encode()).hexdigest()
+    return f"{cfg.family}-{cfg.flaw}-{digest[:10]}"
+
+
+def metadata(family: TaskFamily, cfg: DataConfig) -> dict:
+    return {
+        "schema_version": SCHEMA_VERSION,
+        "family": family.name,
+        "flaw": cfg.flaw,
+        "flaw_params": {k: getattr(cfg, k) for k in ("bias", "action_noise", "aim_noise", "steps_left")},
+        "expert": f"tasks.{family.name} scripted expert",
+        "seed": cfg.seed,
+        "n_tasks": cfg.n_tasks,
+        "n_demos": cfg.n_demos,
+        "horizon": family.horizon,
+        "obs_size": family.observation_size,
+        "action_size": family.action_size,
+        "n_folds": N_FOLDS,
+        "data_config": dataclasses.asdict(cfg),
+    }
+
+
+def _fold_arrays(fold: DemoSet) -> dict[str, np.ndarray]:
+    arrays = {f"task.{f.name}": np.asarray(getattr(fold.task, f.name)) for f in dataclasses.fields(fold.task)}
+    arrays.update(
+        task_id=np.asarray(fold.task_id),
+        obs=np.asarray(fold.demos.obs, np.float32),
+        actions=np.asarray(fold.demos.actions, np.float32),
+        mask=np.asarray(fold.demos.mask, bool),
+        success=np.asarray(fold.success, bool),
+    )
+    return arrays
+
+
+def save(path: Path, family: TaskFamily, cfg: DataConfig, demo_set: DemoSet) -> None:
+    """Writes the dataset folder atomically (a temp folder renamed into place)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + f".tmp{os.getpid()}")
+    tmp.mkdir(parents=True, exist_ok=False)
+    for k, fold in enumerate(split_folds(demo_set)):
+        np.savez(tmp / f"fold_{k}.npz", **_fold_arrays(fold))
+    (tmp / "metadata.json").write_text(json.dumps(metadata(family, cfg), indent=2))
+    tmp.rename(path)
+
+
+def ensure_dataset(family: TaskFamily, cfg: DataConfig, data_dir: str | Path) -> Path:
+    """The dataset folder for ``cfg`` under ``data_dir``, generated on first use."""
+    path = Path(data_dir) / dataset_name(cfg)
+    if not (path / "metadata.json").exists():
+        save(path, family, cfg, generate(family, cfg))
+    return path
+
+
+def _fail(file: Path, field: str, why: str):
+    raise DemoError(f"{file}: field '{field}': {why}")
+
+
+def read_metadata(path: Path, family: TaskFamily) -> dict:
+    file = Path(path) / "metadata.json"
+    if not file.exists():
+        _fail(file, "metadata.json", "file not found")
+    try:
+        meta = json.loads(file.read_text())
+    except json.JSONDecodeError as e:
+        _fail(file, "metadata.json", f"not valid JSON ({e})")
+    for key in ("schema_version", "family", "flaw"):
+        if key not in meta:
+            _fail(file, key, "missing")
+    if meta["schema_version"] != SCHEMA_VERSION:
+        _fail(file, "schema_version", f"is {meta['schema_version']!r}, expected {SCHEMA_VERSION}")
+    if meta["family"] != family.name:
+        _fail(file, "family", f"is {meta['family']!r}, expected {family.name!r}")
+    return meta
+
+
+def _check_array(file: Path, name: str, x: np.ndarray, shape: tuple, kinds: str) -> None:
+    if x.dtype.kind not in kinds:
+        _fail(file, name, f"dtype {x.dtype} (expected kind {kinds!r})")
+    if x.shape != shape:
+        _fail(file, name, f"shape {x.shape}, expected {shape}")
+    if x.dtype.kind == "f" and not np.isfinite(x).all():
+        _fail(file, name, "contains NaN or inf")
+
+
+def load_fold(path: Path, fold: int, family: TaskFamily) -> DemoSet:
+    """Loads and validates one fold; every failure names the file and the field."""
+    read_metadata(path, family)
+    file = Path(path) / f"fold_{fold}.npz"
+    if not file.exists():
+        _fail(file, f"fold_{fold}", "file not found")
+    try:
+        with np.load(file) as z:
+            arrays = {k: z[k] for k in z.files}
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as e:
+        _fail(file, f"fold_{fold}", f"unreadable ({e})")
+    for name in ("task_id", "obs", "actions", "mask"):
+        if name not in arrays:
+            _fail(file, name, "missing")
+    obs = arrays["obs"]
+    if obs.ndim != 4:
+        _fail(file, "obs", f"shape {obs.shape}, expected [N, K, T, obs]")
+    n, k, t, _ = obs.shape
+    if n == 0:
+        _fail(file, "obs", "the fold holds no tasks")
+    _check_array(file, "obs", obs, (n, k, family.horizon, family.observation_size), "f")
+    _check_array(file, "actions", arrays["actions"], (n, k, family.horizon, family.action_size), "f")
+    _check_array(file, "mask", arrays["mask"], (n, k, t), "b")
+    _check_array(file, "task_id", arrays["task_id"], (n,), "iu")
+    if not arrays["mask"][..., 0].all():
+        _fail(file, "mask", "a demo has no valid first step")
+    if (np.diff(arrays["mask"].astype(np.int8), axis=-1) > 0).any():
+        _fail(file, "mask", "valid steps must be a prefix (a truncation), found a gap")
+    template = family.sample_task(jax.random.PRNGKey(0))
+    fields = {}
+    for f in dataclasses.fields(template):
+        name = f"task.{f.name}"
+        if name not in arrays:
+            _fail(file, name, "missing")
+        ref = np.asarray(getattr(template, f.name))
+        _check_array(file, name, arrays[name], (n, *ref.shape), ref.dtype.kind)
+        fields[f.name] = jnp.asarray(arrays[name], ref.dtype)
+    success = arrays.get("success", np.zeros((n, k), bool))
+    return DemoSet(
+        task=type(template)(**fields),
+        task_id=jnp.asarray(arrays["task_id"]),
+        demos=Demos(obs=jnp.asarray(obs), actions=jnp.asarray(arrays["actions"]), mask=jnp.asarray(arrays["mask"])),
+        success=jnp.asarray(success),
+    )
+
+
+def concat(sets: list[DemoSet]) -> DemoSet:
+    return jax.tree.map(lambda *xs: jnp.concatenate(xs), *sets)
+
+
+def load_folds(path: Path, folds, family: TaskFamily) -> DemoSet:
+    """Loads and concatenates the given folds."""
+    return concat([load_fold(path, k, family) for k in folds])

@@ -1,0 +1,64 @@
+"""Adaptation losses L_phi(theta, demo): means over the valid demo steps.
+
+Each loss is ``(init(key, obs_size, act_size, hidden) -> phi, value(phi, demo, mu) -> scalar)``
+where ``mu`` ``[T, act]`` is the policy's mean action at the demo states, so that the inner
+gradient reaches theta only through the policy.
+"""
+
+from __future__ import annotations
+
+from typing import Callable, NamedTuple
+
+import flax.linen as nn
+import jax
+import jax.numpy as jnp
+
+from leafjax.demos import Demos
+
+
+class AdaptationLoss(NamedTuple):
+    init: Callable  # (key, obs_size, act_size, hidden) -> phi
+    value: Callable  # (phi, demo [T, ...], mu [T, act]) -> scalar
+    needs_actions: bool
+
+
+def masked_mean(x: jax.Array, mask: jax.Array) -> jax.Array:
+    """Mean of ``x`` ``[T]`` over the steps where ``mask`` ``[T]`` holds."""
+    return jnp.sum(jnp.where(mask, x, 0.0)) / jnp.maximum(jnp.sum(mask), 1)
+
+
+def l2_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
+    """Behaviour cloning: mean_t |mu_t - a*_t|^2."""
+    return masked_mean(jnp.sum((mu - demo.actions) ** 2, -1), demo.mask)
+
+
+class _MetricNet(nn.Module):
+    """f_phi([s*, a*, mu]) = (mu - a*) + MLP([s*, a*, mu]); the MLP's last layer starts at 0."""
+
+    hidden: int
+    out: int
+
+    @nn.compact
+    def __call__(self, obs, actions, mu):
+        x = jnp.concatenate([obs, actions, mu], -1)
+        h = jnp.tanh(nn.Dense(self.hidden)(x))
+        return (mu - actions) + nn.Dense(self.out, kernel_init=nn.initializers.zeros)(h)
+
+
+def metric_init(key, obs_size: int, act_size: int, hidden: int):
+    net = _MetricNet(hidden, act_size)
+    return net.init(key, jnp.zeros((obs_size,)), jnp.zeros((act_size,)), jnp.zeros((act_size,)))
+
+
+def metric_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
+    """Learned action-target loss: mean_t |f_phi([s*, a*, mu])|^2; equals ``l2`` at init."""
+    act_size = demo.actions.shape[-1]
+    hidden = phi["params"]["Dense_0"]["kernel"].shape[-1]
+    residual = _MetricNet(hidden, act_size).apply(phi, demo.obs, demo.actions, mu)
+    return masked_mean(jnp.sum(residual**2, -1), demo.mask)
+
+
+LOSSES: dict[str, AdaptationLoss] = {
+    "l2": AdaptationLoss(init=lambda key, o, a, h: {}, value=l2_value, needs_actions=True),
+    "metric": AdaptationLoss(init=metric_init, value=metric_value, needs_actions=True),
+}

@@ -1,0 +1,155 @@
+"""The meta-train step: adapt, roll out, GAE, then ``n_meta`` PPO steps that each re-adapt.
+
+``make_train_step(cfg, family, train_set)`` returns one pure ``train_step(state, key)`` built
+from ``vmap`` (over tasks) and ``lax.scan`` (over time and over meta-updates).  It closes over
+the training demos only, so ``jax.vmap(train_step)`` over a seed axis of states runs several
+seeds at once.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import optax
+from flax import struct
+
+from leafjax import networks, ppo
+from leafjax.adapt import MetaParams, init_alpha, make_adapt
+from leafjax.config import Config
+from leafjax.demos import Demos, DemoSet
+from leafjax.losses import LOSSES
+from leafjax.methods import get_method
+from leafjax.rollout import Trajectory, rollout
+from tasks.base import TaskFamily
+
+
+@struct.dataclass
+class TrainState:
+    params: MetaParams
+    opt_state: Any
+    key: jax.Array  # the run's key; iteration i uses fold_in(key, i)
+    step: jax.Array  # [] int32, meta-iterations done
+
+
+@struct.dataclass
+class MetaBatch:
+    """What one rollout batch leaves for the meta-updates; leading axis B tasks."""
+
+    demos: Demos  # [B, K, T, ...]
+    obs: jax.Array  # [B, T, E, obs]
+    actions: jax.Array  # [B, T, E, act]
+    logp_old: jax.Array  # [B, T, E]
+    advantages: jax.Array  # [B, T, E]
+
+
+class Learner:
+    """The pure functions of one config, built once: policy, adaptation, losses, optimiser."""
+
+    def __init__(self, cfg: Config, family: TaskFamily):
+        self.cfg = cfg
+        self.family = family
+        self.method = get_method(cfg.method)
+        self.loss = LOSSES[self.method.loss or "l2"]
+        self.policy_mean = networks.make_policy(family.action_size, cfg.hidden, cfg.mean_init_scale)
+        self.adapt = make_adapt(self.policy_mean, self.loss, cfg.inner_grad_clip, cfg.first_order)
+        self.optimizer = optax.chain(
+            optax.clip_by_global_norm(cfg.meta_grad_clip),
+            optax.adamw(cfg.meta_lr, weight_decay=cfg.weight_decay),
+        )
+
+    def init_params(self, key: jax.Array) -> MetaParams:
+        cfg, fam = self.cfg, self.family
+        key_theta, key_phi = jax.random.split(key)
+        theta = networks.init_policy(
+            key_theta, fam.observation_size, fam.action_size, cfg.hidden, cfg.mean_init_scale, cfg.init_log_std
+        )
+        phi = self.loss.init(key_phi, fam.observation_size, fam.action_size, cfg.loss_hidden)
+        return MetaParams(theta=theta, alpha=init_alpha(theta, cfg.inner_steps, cfg.inner_lr), phi=phi)
+
+    def init_state(self, seed: int) -> TrainState:
+        key = jax.random.PRNGKey(seed)
+        key_init, key_run = jax.random.split(key)
+        params = self.init_params(key_init)
+        return TrainState(
+            params=params, opt_state=self.optimizer.init(params), key=key_run, step=jnp.zeros((), jnp.int32)
+        )
+
+    def outer_loss(self, params: MetaParams, batch: MetaBatch):
+        """PPO clipped surrogate of the re-adapted policies minus an entropy bonus; scalar + aux."""
+        cfg = self.cfg
+
+        def per_task(demos, obs, actions, logp_old, adv):
+            theta = self.adapt(params, demos, cfg.inner_steps)
+            logp = networks.gaussian_log_prob(self.policy_mean(theta, obs), theta["log_std"], actions)
+            surrogate = ppo.clipped_surrogate(logp, logp_old, adv, cfg.ppo_clip)
+            ratio = jnp.exp(logp - logp_old)
+            return (
+                surrogate,
+                networks.gaussian_entropy(theta["log_std"]),
+                jnp.mean(logp_old - logp),
+                jnp.mean(jnp.abs(ratio - 1.0) > cfg.ppo_clip),
+            )
+
+        surrogate, entropy, kl, clip_frac = jax.vmap(per_task)(
+            batch.demos, batch.obs, batch.actions, batch.logp_old, batch.advantages
+        )
+        loss = surrogate.mean() - cfg.entropy_coef * entropy.mean()
+        return loss, {"surrogate": surrogate.mean(), "entropy": entropy.mean(), "approx_kl": kl.mean(),
+                      "clip_frac": clip_frac.mean()}
+
+    def advantages(self, traj: Trajectory) -> jax.Array:
+        """Per-task GAE against a closed-form linear baseline, normalised: ``[T, E]``."""
+        cfg = self.cfg
+        returns = ppo.discounted_returns(traj.rewards, cfg.gamma)
+        values = ppo.linear_baseline(traj.obs, returns, cfg.baseline_reg)
+        adv, _ = ppo.gae(traj.rewards, values, cfg.gamma, cfg.gae_lambda)
+        return ppo.normalise(adv)
+
+    def make_train_step(self, train_set: DemoSet):
+        """``train_step(state, key) -> (state, metrics)``, closing over the training demos."""
+        cfg, fam = self.cfg, self.family
+        n_train = train_set.n_tasks
+        if cfg.tasks_per_batch > n_train:
+            raise ValueError(f"tasks_per_batch={cfg.tasks_per_batch} exceeds the {n_train} training tasks")
+
+        def train_step(state: TrainState, key: jax.Array):
+            key_tasks, key_roll = jax.random.split(key)
+            idx = jax.random.choice(key_tasks, n_train, (cfg.tasks_per_batch,), replace=False)
+            tasks = jax.tree.map(lambda x: x[idx], train_set.task)
+            demos = jax.tree.map(lambda x: x[idx], train_set.demos)
+            thetas = jax.vmap(self.adapt, (None, 0, None))(state.params, demos, cfg.inner_steps)
+            roll = lambda theta, task, k: rollout(fam, self.policy_mean, theta, task, k, cfg.envs_per_task)
+            traj = jax.vmap(roll)(thetas, tasks, jax.random.split(key_roll, cfg.tasks_per_batch))
+            batch = MetaBatch(
+                demos=demos, obs=traj.obs, actions=traj.actions, logp_old=traj.logp,
+                advantages=jax.vmap(self.advantages)(traj),
+            )
+
+            def update(carry, _):
+                params, opt_state = carry
+                (loss, aux), grads = jax.value_and_grad(self.outer_loss, has_aux=True)(params, batch)
+                updates, opt_state = self.optimizer.update(grads, opt_state, params)
+                return (optax.apply_updates(params, updates), opt_state), (loss, aux, optax.global_norm(grads))
+
+            (params, opt_state), (loss, aux, grad_norm) = jax.lax.scan(
+                update, (state.params, state.opt_state), None, length=cfg.n_meta
+            )
+            alphas = jnp.concatenate([a.ravel() for a in jax.tree.leaves(params.alpha)])
+            metrics = {
+                "train_success": traj.success.mean(),
+                "train_return": traj.rewards.sum(1).mean(),
+                "loss_first": loss[0],
+                "loss_last": loss[-1],
+                "approx_kl": aux["approx_kl"][-1],
+                "clip_frac": aux["clip_frac"][-1],
+                "entropy": aux["entropy"][-1],
+                "grad_norm": grad_norm.mean(),
+                "alpha_mean": alphas.mean(),
+                "alpha_abs_max": jnp.abs(alphas).max(),
+            }
+            new_state = state.replace(params=params, opt_state=opt_state, step=state.step + 1)
+            return new_state, metrics
+
+        return train_step

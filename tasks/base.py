@@ -1,0 +1,120 @@
+"""The task-family interface: a Brax env over an MJX model whose task is a pytree.
+
+A family is constructed once (its MJX model is a constant); everything after ``__init__`` is a
+pure function of its arguments, so ``reset`` and ``step`` can be jitted and vmapped over a batch
+of tasks and of environments.  The task is kept in ``state.info["task"]`` so that ``step`` needs
+nothing else, and so that a family is also a plain single-task-distribution Brax env: ``reset(rng)`` draws the task
+itself (DESIGN's task-sampling wrapper), and ``brax.training.agents.ppo`` can learn it from scratch.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import mujoco
+from brax.envs.base import Env, State
+from mujoco import mjx
+
+Task = Any  # a flax.struct.dataclass of arrays, family specific
+
+
+class TaskFamily(Env, abc.ABC):
+    """A distribution of tasks over one MJX scene.
+
+    Subclasses set ``name``, ``horizon``, ``goal_dim`` and build ``self.mj_model`` /
+    ``self.mjx_model`` in ``__init__``, and implement the abstract methods below.
+    """
+
+    name: str
+    horizon: int
+    n_frames: int = 1
+
+    def __init__(self, mj_model: mujoco.MjModel, n_frames: int):
+        self.mj_model = mj_model
+        self.mjx_model = mjx.put_model(mj_model)
+        self.n_frames = n_frames
+
+    # ---- the task distribution -------------------------------------------------------------
+    @abc.abstractmethod
+    def sample_task(self, key: jax.Array) -> Task:
+        """Draws one task (goal index, object positions, ...)."""
+
+    @abc.abstractmethod
+    def init_data(self, key: jax.Array, task: Task) -> mjx.Data:
+        """The physics state at the start of an episode of ``task``."""
+
+    @abc.abstractmethod
+    def observe(self, data: mjx.Data, task: Task) -> jax.Array:
+        """The observation ``[obs_size]``; it never reveals which object is the goal."""
+
+    @abc.abstractmethod
+    def reward(self, data: mjx.Data, action: jax.Array, task: Task) -> jax.Array:
+        """The scalar reward after ``action``; seen only by the meta-objective."""
+
+    @abc.abstractmethod
+    def is_success(self, data: mjx.Data, task: Task) -> jax.Array:
+        """Whether ``task`` is achieved in ``data`` (a bool scalar)."""
+
+    @abc.abstractmethod
+    def expert(self, state: State, task: Task, aim_offset: jax.Array) -> jax.Array:
+        """A scripted expert's action.  ``aim_offset`` ([goal_dim]) shifts where it aims."""
+
+    # ---- Brax env API --------------------------------------------------------------------
+    def reset_to_task(self, key: jax.Array, task: Task) -> State:
+        """Starts an episode of ``task`` (DESIGN's ``reset(key, task)``)."""
+        data = self.init_data(key, task)
+        zero = jnp.zeros(())
+        return State(
+            pipeline_state=data,
+            obs=self.observe(data, task),
+            reward=zero,
+            done=zero,
+            metrics={"success": zero},
+            info={"task": task, "t": jnp.zeros((), jnp.int32)},
+        )
+
+    def reset(self, rng: jax.Array) -> State:
+        """Brax's ``reset``: samples a task, then starts an episode of it."""
+        key_task, key_init = jax.random.split(rng)
+        return self.reset_to_task(key_init, self.sample_task(key_task))
+
+    def step(self, state: State, action: jax.Array) -> State:
+        task = state.info["task"]
+        ctrl = jnp.clip(action, -1.0, 1.0)
+        data = state.pipeline_state.replace(ctrl=ctrl)
+        data = jax.lax.fori_loop(0, self.n_frames, lambda _, d: mjx.step(self.mjx_model, d), data)
+        t = state.info["t"] + 1
+        success = self.is_success(data, task).astype(jnp.float32)
+        return state.replace(
+            pipeline_state=data,
+            obs=self.observe(data, task),
+            reward=self.reward(data, ctrl, task),
+            done=(t >= self.horizon).astype(jnp.float32),
+            metrics={"success": success},
+            info={**state.info, "t": t},
+        )
+
+    def success(self, state: State) -> jax.Array:
+        """Whether the episode's task is achieved in ``state``."""
+        return self.is_success(state.pipeline_state, state.info["task"])
+
+    @property
+    def observation_size(self) -> int:
+        task = self.sample_task(jax.random.PRNGKey(0))
+        return int(jax.eval_shape(lambda: self.reset_to_task(jax.random.PRNGKey(0), task)).obs.shape[-1])
+
+    @property
+    def action_size(self) -> int:
+        return int(self.mj_model.nu)
+
+    @property
+    def backend(self) -> str:
+        return "mjx"
+
+    @property
+    def dt(self) -> float:
+        return float(self.mj_model.opt.timestep) * self.n_frames
+

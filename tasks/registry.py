@@ -1,0 +1,43 @@
+"""Maps family names to constructors; an unknown name fails listing the valid ones."""
+
+from __future__ import annotations
+
+import functools
+from typing import Callable
+
+from tasks.base import TaskFamily
+
+
+def _point_nav() -> TaskFamily:
+    from tasks.point_nav import PointNav
+
+    return PointNav()
+
+
+def _reacher() -> TaskFamily:
+    from tasks.reacher import Reacher
+
+    return Reacher()
+
+
+# name -> (constructor, one-line description)
+FAMILIES: dict[str, tuple[Callable[[], TaskFamily], str]] = {
+    "point_nav": (_point_nav, "point mass; reach the goal of two targets in a 40x40 cm box (50 steps)"),
+    "reacher": (_reacher, "2-link planar arm; put the fingertip on the goal of two targets within reach (50 steps)"),
+}
+
+
+class UnknownName(ValueError):
+    """A name that is not in a registry; the message lists the valid names."""
+
+
+def check_name(kind: str, name: str, valid) -> None:
+    if name not in valid:
+        raise UnknownName(f"unknown {kind} {name!r}; valid: {', '.join(sorted(valid))}")
+
+
+@functools.cache
+def make(name: str) -> TaskFamily:
+    """The (cached, immutable) family called ``name``."""
+    check_name("task family", name, FAMILIES)
+    return FAMILIES[name][0]()
