@@ -1,0 +1,62 @@
+"""Named configs: each preset is a Config, not a list of flags.  ``python -m leafjax.presets``."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from leafjax.config import Config, DataConfig
+
+# CPU-friendly PPO settings for the 2D families: fewer envs and meta-updates per rollout batch than
+# the authors' 40 / 100 (measured to learn point_nav in minutes on 2 cores; see README).
+_FAST_2D = dict(hidden=(64, 64), envs_per_task=20, n_meta=20)
+
+PRESETS: dict[str, tuple[Config, str]] = {
+    "point_nav-biased": (
+        Config(data=DataConfig(family="point_nav", flaw="biased", bias=0.10), iterations=80, **_FAST_2D),
+        "Table 1, point_nav: LeaF from demos biased by 10 cm",
+    ),
+    "point_nav-perfect": (
+        Config(data=DataConfig(family="point_nav", flaw="perfect"), iterations=80, **_FAST_2D),
+        "point_nav from perfect demos (every method ~100% in the paper)",
+    ),
+    "point_nav-truncated": (
+        Config(data=DataConfig(family="point_nav", flaw="truncated", steps_left=10), iterations=80, **_FAST_2D),
+        "Fig. 5, point_nav: demos with only their first 10 steps",
+    ),
+    "tiny": (
+        Config(
+            data=DataConfig(family="point_nav", flaw="biased", n_tasks=50),
+            iterations=3, hidden=(16, 16), tasks_per_batch=4, envs_per_task=4, n_meta=2, checkpoint_every=2,
+            bc_steps=20,
+        ),
+        "smoke test for CI: a few seconds of everything",
+    ),
+}
+
+DEFAULT_PRESET = "point_nav-biased"
+
+
+def get_preset(name: str) -> Config:
+    from tasks.registry import check_name
+
+    check_name("preset", name, PRESETS)
+    return PRESETS[name][0]
+
+
+def table() -> str:
+    width = max(map(len, PRESETS))
+    rows = [f"{'preset'.ljust(width)}  {'family':10} {'flaw':10} {'method':12} reproduces"]
+    for name, (cfg, what) in PRESETS.items():
+        rows.append(f"{name.ljust(width)}  {cfg.data.family:10} {cfg.data.flaw:10} {cfg.method:12} {what}")
+    return "\n".join(rows)
+
+
+def changed_fields(a: Config, b: Config) -> list[str]:
+    """Names of the fields where two configs differ (``data.*`` for the dataset's)."""
+    out = [f.name for f in dataclasses.fields(Config) if f.name != "data" and getattr(a, f.name) != getattr(b, f.name)]
+    out += [f"data.{f.name}" for f in dataclasses.fields(DataConfig) if getattr(a.data, f.name) != getattr(b.data, f.name)]
+    return out
+
+
+if __name__ == "__main__":
+    print(table())
