@@ -35,7 +35,7 @@ def policy_module(act_size: int, hidden: Sequence[int], mean_init_scale: float) 
 
 def init_policy(key, obs_size: int, act_size: int, hidden, mean_init_scale: float, init_log_std: float):
     mlp = policy_module(act_size, hidden, mean_init_scale).init(key, jnp.zeros((obs_size,)))
-    return {"mlp": mlp, "log_std": jnp.full((act_size,), init_log_std)}
+    return {"mlp": mlp, "log_std": jnp.full((act_size,), init_log_std, jnp.float32)}
 
 
 def make_policy(act_size: int, hidden, mean_init_scale: float):

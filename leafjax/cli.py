@@ -1,0 +1,57 @@
+"""Shared CLI plumbing: configs from presets + tyro overrides, and the exit-status contract.
+
+Exit 0 on success, 2 on bad input (one line on stderr), 1 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Callable
+
+from leafjax.demos import DemoError
+from tasks.registry import UnknownName
+
+
+class BadInput(ValueError):
+    """A user error reported as one line and exit status 2."""
+
+
+BAD_INPUT = (BadInput, DemoError, UnknownName, FileNotFoundError)
+
+
+def run_main(main: Callable[[list[str]], int], argv=None) -> None:
+    """Runs ``main`` and maps bad input to exit 2 with a one-line reason on stderr."""
+    try:
+        code = main(sys.argv[1:] if argv is None else argv)
+    except BAD_INPUT as e:
+        print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
+        code = 2
+    sys.exit(code)
+
+
+def parse_with_preset(argv: list[str], prog: str, extra: Callable[[argparse.ArgumentParser], None]):
+    """``--preset NAME`` picks the defaults; every Config field can then be overridden by flag.
+
+    Returns (the parsed extra arguments, the Config).
+    """
+    import tyro
+
+    from leafjax.config import Config
+    from leafjax.methods import METHODS
+    from leafjax.presets import DEFAULT_PRESET, get_preset, table
+
+    pre = argparse.ArgumentParser(prog=prog, add_help=False)
+    pre.add_argument("--preset", default=DEFAULT_PRESET)
+    extra(pre)
+    known, rest = pre.parse_known_args(argv)
+    methods = "\n".join(f"  {m.name:12} {m.description}" for m in METHODS.values())
+    description = (
+        f"{pre.format_usage().strip()} [overrides]\n\n--preset NAME picks a named config "
+        f"(default {DEFAULT_PRESET}); the flags below override its fields.\n\n"
+        f"presets:\n{table()}\n\nmethods:\n{methods}"
+    )
+    if any(a in ("-h", "--help") for a in argv):
+        pre.print_help()
+    cfg = tyro.cli(Config, default=get_preset(known.preset), args=rest, prog=prog, description=description)
+    return known, cfg

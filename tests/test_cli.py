@@ -1,0 +1,92 @@
+"""The real train.py and eval.py, end to end on the tiny preset, and their bad-input contract."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(*args, cwd=ROOT):
+    return subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, text=True, timeout=900)
+
+
+def last_json(stdout: str) -> dict:
+    return json.loads(stdout.strip().splitlines()[-1])
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    base = tmp_path_factory.mktemp("cli")
+    run_dir, data_dir = base / "run", base / "data"
+    r = run("train.py", "--preset", "tiny", "--run-dir", str(run_dir), "--data-dir", str(data_dir), "--quiet")
+    assert r.returncode == 0, r.stderr
+    return run_dir
+
+
+@pytest.mark.slow
+def test_train_writes_config_checkpoints_and_metrics(tiny_run):
+    assert (tiny_run / "config.json").exists()
+    assert sorted(p.name for p in (tiny_run / "checkpoints").iterdir() if p.name.isdigit()) == ["2", "3"]
+    lines = (tiny_run / "metrics.csv").read_text().splitlines()
+    assert lines[0].startswith("iteration,wall_time") and len(lines) == 4
+
+
+@pytest.mark.slow
+def test_eval_prints_the_json_contract(tiny_run):
+    r = run("eval.py", str(tiny_run), "--episodes", "12")
+    assert r.returncode == 0, r.stderr
+    out = last_json(r.stdout)
+    for key in ("task", "method", "flaw", "fold", "episodes", "success_rate", "ci95"):
+        assert key in out
+    assert out["episodes"] == 12 and out["fold"] == 4 and out["heldout"] and out["inner_steps"] == 4
+    assert 0.0 <= out["ci95"][0] <= out["success_rate"] <= out["ci95"][1] <= 1.0
+    r0 = run("eval.py", str(tiny_run), "--episodes", "4", "--inner-steps", "0", "--fold", "1")
+    assert r0.returncode == 0 and last_json(r0.stdout)["inner_steps"] == 0 and not last_json(r0.stdout)["heldout"]
+
+
+@pytest.mark.slow
+def test_resume_continues_from_the_checkpoint(tiny_run):
+    r = run("train.py", "--preset", "tiny", "--run-dir", str(tiny_run), "--data-dir",
+            str(tiny_run.parent / "data"), "--iterations", "4", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert "resuming" in r.stdout and "iteration 3" in r.stdout
+    assert len((tiny_run / "metrics.csv").read_text().splitlines()) == 5
+
+
+@pytest.mark.slow
+def test_bc_few_trains_in_eval(tmp_path):
+    run_dir = tmp_path / "bc"
+    r = run("train.py", "--preset", "tiny", "--method", "bc-few", "--run-dir", str(run_dir),
+            "--data-dir", str(tmp_path / "data"), "--quiet")
+    assert r.returncode == 0, r.stderr
+    r = run("eval.py", str(run_dir), "--episodes", "6")
+    assert r.returncode == 0, r.stderr
+    assert last_json(r.stdout)["method"] == "bc-few"
+
+
+@pytest.mark.parametrize(
+    "args, says",
+    [
+        (["train.py", "--preset", "nope", "--run-dir", "x"], "valid: "),
+        (["train.py", "--preset", "tiny", "--method", "nope", "--run-dir", "x"], "valid: "),
+        (["train.py", "--preset", "tiny"], "--run-dir"),
+        (["eval.py", "/nonexistent/run"], "config.json"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(args, says, tmp_path):
+    r = run(*args, cwd=ROOT)
+    assert r.returncode == 2
+    assert says in r.stderr
+    assert len([line for line in r.stderr.strip().splitlines() if line.startswith("error")]) == 1
+
+
+@pytest.mark.slow
+def test_eval_rejects_bad_fold_and_steps(tiny_run):
+    for args, says in ((["--fold", "7"], "--fold"), (["--inner-steps", "9"], "inner-steps"),
+                       (["--episodes", "0"], "episodes")):
+        r = run("eval.py", str(tiny_run), *args)
+        assert r.returncode == 2 and says in r.stderr, r.stderr

@@ -1,0 +1,157 @@
+"""Flaw functions, the recorder, the fold split and the loader's validation."""
+
+import dataclasses
+import json
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from leafjax import demos
+from leafjax.config import DataConfig
+from tasks import make
+
+
+@pytest.fixture(scope="module")
+def family():
+    return make("point_nav")
+
+
+def small(flaw="perfect", **kw):
+    return DataConfig(family="point_nav", flaw=flaw, n_tasks=20, n_demos=2, **kw)
+
+
+@pytest.fixture(scope="module")
+def dataset(family, tmp_path_factory):
+    path = tmp_path_factory.mktemp("ds") / "biased"
+    cfg = small("biased")
+    demos.save(path, family, cfg, demos.generate(family, cfg))
+    return path
+
+
+def test_bias_vector_has_the_given_length():
+    v = demos.bias_vector(jax.random.PRNGKey(3), 0.1, 2)
+    np.testing.assert_allclose(jnp.linalg.norm(v), 0.1, rtol=1e-6)
+    assert not jnp.allclose(v, demos.bias_vector(jax.random.PRNGKey(4), 0.1, 2))
+
+
+def test_noisy_action_is_clipped_and_zero_noise_is_identity():
+    a = jnp.array([0.5, -0.95])
+    np.testing.assert_array_equal(demos.noisy_action(a, jax.random.PRNGKey(0), 0.0), a)
+    noisy = demos.noisy_action(jnp.full((1000,), 0.9), jax.random.PRNGKey(0), 1.0)
+    assert noisy.max() <= 1.0 and noisy.min() >= -1.0
+    assert 0.3 < float(noisy.std()) < 1.0
+
+
+def test_truncate_zeroes_and_masks_the_tail():
+    d = demos.Demos(obs=jnp.arange(5.0)[:, None] + 1, actions=jnp.arange(5.0)[:, None] + 10,
+                    mask=jnp.ones(5, bool))
+    t = demos.truncate(d, 3)
+    np.testing.assert_array_equal(t.mask, [True, True, True, False, False])
+    np.testing.assert_array_equal(t.obs[:, 0], [1, 2, 3, 0, 0])
+    np.testing.assert_array_equal(t.actions[:, 0], [10, 11, 12, 0, 0])
+
+
+def test_biased_demos_end_bias_away_from_the_goal(family):
+    cfg = small("biased")
+    ds = demos.generate(family, cfg)
+    bias = demos.bias_vector(jax.random.split(jax.random.PRNGKey(cfg.seed), 4)[1], cfg.bias, 2)
+    goal = ds.task.targets[jnp.arange(20), ds.task.goal_idx]  # [N, 2]
+    end = ds.demos.obs[:, :, -1, :2] / 5.0  # position (obs scale 5 per metre)
+    np.testing.assert_allclose(end - goal[:, None], jnp.broadcast_to(bias, end.shape), atol=2e-3)
+    assert not ds.success.any()
+
+
+def test_perfect_demos_succeed_and_truncated_are_masked(family):
+    assert demos.generate(family, small("perfect")).success.all()
+    ds = demos.generate(family, small("truncated", steps_left=7))
+    assert ds.demos.mask.sum(-1).tolist() == [[7, 7]] * 20
+    assert (ds.demos.actions[:, :, 7:] == 0).all()
+
+
+def test_mixed_draws_several_flaws(family):
+    ds = demos.generate(family, dataclasses.replace(small("mixed"), n_tasks=50))
+    kept = ds.demos.mask.sum(-1)
+    assert (kept == 30).any() and (kept == 50).any()  # truncated and untruncated demos
+    assert ds.success.any() and not ds.success.all()  # perfect and flawed demos
+
+
+def test_gesture_is_refused_where_the_family_has_none(family):
+    with pytest.raises(demos.DemoError, match="gesture"):
+        demos.generate(family, small("gesture"))
+
+
+def test_folds_are_disjoint_by_task(dataset, family):
+    folds = [demos.load_fold(dataset, k, family) for k in range(demos.N_FOLDS)]
+    ids = [set(np.asarray(f.task_id).tolist()) for f in folds]
+    assert sum(map(len, ids)) == 20 and len(set().union(*ids)) == 20
+    layouts = [{tuple(np.round(np.asarray(t), 6).ravel()) for t in f.task.targets} for f in folds]
+    for i in range(len(layouts)):
+        for j in range(i + 1, len(layouts)):
+            assert not layouts[i] & layouts[j]
+
+
+def test_fold_of_deals_round_robin():
+    np.testing.assert_array_equal(demos.fold_of(np.arange(7)), [0, 1, 2, 3, 4, 0, 1])
+
+
+def _copy(dataset, tmp_path):
+    import shutil
+
+    dst = tmp_path / "copy"
+    shutil.copytree(dataset, dst)
+    return dst
+
+
+def _rewrite(path, fold, **changes):
+    file = path / f"fold_{fold}.npz"
+    with np.load(file) as z:
+        arrays = {k: z[k] for k in z.files}
+    for k, v in changes.items():
+        if v is None:
+            arrays.pop(k)
+        else:
+            arrays[k] = v(arrays[k]) if callable(v) else v
+    np.savez(file, **arrays)
+
+
+@pytest.mark.parametrize(
+    "damage, field",
+    [
+        (lambda p: (p / "fold_1.npz").unlink(), "fold_1"),
+        (lambda p: (p / "metadata.json").unlink(), "metadata.json"),
+        (lambda p: _rewrite(p, 1, obs=lambda x: x[:, :, :-1]), "obs"),
+        (lambda p: _rewrite(p, 1, obs=lambda x: x.astype(np.int32)), "obs"),
+        (lambda p: _rewrite(p, 1, actions=lambda x: np.where(x == x.flat[3], np.nan, x)), "actions"),
+        (lambda p: _rewrite(p, 1, actions=lambda x: x[..., :1]), "actions"),
+        (lambda p: _rewrite(p, 1, mask=None), "mask"),
+        (lambda p: _rewrite(p, 1, **{"task.goal_idx": None}), "task.goal_idx"),
+        (lambda p: _rewrite(p, 1, mask=lambda m: np.concatenate([m[..., :5], ~m[..., 5:6], m[..., 6:]], -1)), "mask"),
+        (lambda p: (p / "fold_1.npz").write_bytes((p / "fold_1.npz").read_bytes()[:200]), "fold_1"),
+        (lambda p: _rewrite(p, 1, **{k: (lambda x: x[:0]) for k in ("obs", "actions", "mask", "task_id",
+                                                                    "task.targets", "task.goal_idx", "success")}),
+         "obs"),
+    ],
+)
+def test_loader_names_file_and_field(dataset, family, tmp_path, damage, field):
+    path = _copy(dataset, tmp_path)
+    damage(path)
+    with pytest.raises(demos.DemoError) as err:
+        demos.load_fold(path, 1, family)
+    assert f"'{field}'" in str(err.value) and str(path) in str(err.value)
+
+
+@pytest.mark.parametrize("key, value", [("schema_version", 99), ("family", "reacher")])
+def test_loader_checks_metadata(dataset, family, tmp_path, key, value):
+    path = _copy(dataset, tmp_path)
+    meta = json.loads((path / "metadata.json").read_text())
+    meta[key] = value
+    (path / "metadata.json").write_text(json.dumps(meta))
+    with pytest.raises(demos.DemoError, match=key):
+        demos.load_fold(path, 0, family)
+
+
+def test_dataset_name_changes_with_flaw_parameters():
+    assert demos.dataset_name(small("biased")) != demos.dataset_name(small("biased", bias=0.05))
+    assert demos.dataset_name(small("biased")) == demos.dataset_name(small("biased"))

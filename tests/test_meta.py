@@ -1,0 +1,95 @@
+"""The meta-gradient reaches theta, alpha and phi, is second order, and skips the physics."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from leafjax import demos
+from leafjax.meta import Learner, MetaBatch
+from leafjax.rollout import rollout
+from tasks import make
+
+
+def norms(tree):
+    return {k: float(jnp.sqrt(sum(jnp.sum(x**2) for x in jax.tree.leaves(v)))) for k, v in tree.items()}
+
+
+@pytest.fixture(scope="module")
+def setup(tiny_cfg):
+    cfg = dataclasses.replace(tiny_cfg, method="leaf-metric")
+    family = make(cfg.data.family)
+    data = demos.generate(family, dataclasses.replace(cfg.data, n_tasks=8))
+    learner = Learner(cfg, family)
+    params = learner.init_params(jax.random.PRNGKey(0))
+    # a nonzero metric-net output layer, so phi's gradient is not trivially structured
+    params = params.replace(phi=jax.tree.map(lambda x: x + 0.05, params.phi))
+    idx = jnp.arange(2)
+    task = jax.tree.map(lambda x: x[idx], data.task)
+    dem = jax.tree.map(lambda x: x[idx], data.demos)
+    thetas = jax.vmap(learner.adapt, (None, 0, None))(params, dem, cfg.inner_steps)
+    roll = lambda th, t, k: rollout(family, learner.policy_mean, th, t, k, 3)
+    traj = jax.vmap(roll)(thetas, task, jax.random.split(jax.random.PRNGKey(1), 2))
+    adv = jax.vmap(learner.advantages)(traj)
+    batch = MetaBatch(demos=dem, obs=traj.obs, actions=traj.actions, logp_old=traj.logp, advantages=adv)
+    return cfg, family, learner, params, batch
+
+
+def meta_grad(learner, params, batch):
+    return jax.grad(lambda p: learner.outer_loss(p, batch)[0])(params)
+
+
+def test_meta_gradient_reaches_theta_alpha_phi(setup):
+    _, _, learner, params, batch = setup
+    g = meta_grad(learner, params, batch)
+    n = norms({"theta": g.theta, "alpha": g.alpha, "phi": g.phi})
+    assert all(np.isfinite(v) and v > 1e-8 for v in n.values()), n
+
+
+def test_meta_gradient_is_second_order(setup):
+    cfg, family, learner, params, batch = setup
+    first = Learner(dataclasses.replace(cfg, first_order=True), family)
+    g2, g1 = meta_grad(learner, params, batch), meta_grad(first, params, batch)
+    diff = norms({"theta": jax.tree.map(jnp.subtract, g2.theta, g1.theta)})["theta"]
+    assert diff > 1e-3 * norms({"theta": g2.theta})["theta"]
+    # first-order MAML gives phi no gradient at all: it enters only through the inner gradient
+    assert norms({"phi": g1.phi})["phi"] == 0.0
+    assert norms({"phi": g2.phi})["phi"] > 0.0
+
+
+def test_no_gradient_flows_through_the_physics(setup):
+    _, family, learner, params, batch = setup
+    task = family.sample_task(jax.random.PRNGKey(5))
+
+    def final_distance(theta):
+        traj = rollout(family, learner.policy_mean, theta, task, jax.random.PRNGKey(0), 2)
+        return traj.rewards.sum() + traj.obs.sum()
+
+    g = jax.grad(final_distance)(params.theta)
+    assert all(float(jnp.abs(x).max()) == 0.0 for x in jax.tree.leaves(g))
+
+
+def test_zero_inner_steps_is_theta(setup):
+    cfg, _, learner, params, batch = setup
+    demos0 = jax.tree.map(lambda x: x[0], batch.demos)
+    theta = learner.adapt(params, demos0, 0)
+    for a, b in zip(jax.tree.leaves(theta), jax.tree.leaves(params.theta)):
+        np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="inner steps"):
+        learner.adapt(params, demos0, cfg.inner_steps + 1)
+
+
+def test_one_inner_step_is_sgd_with_alpha(setup):
+    """theta' = theta - alpha_0 * clip(grad L(theta, demo_0)), by direct computation."""
+    cfg, _, learner, params, batch = setup
+    demos0 = jax.tree.map(lambda x: x[0], batch.demos)
+    demo = jax.tree.map(lambda x: x[0], demos0)
+    grad = jax.grad(lambda th: learner.loss.value(params.phi, demo, learner.policy_mean(th, demo.obs)))(params.theta)
+    gnorm = jnp.sqrt(sum(jnp.sum(x**2) for x in jax.tree.leaves(grad)))
+    scale = min(1.0, cfg.inner_grad_clip / float(gnorm))
+    expected = jax.tree.map(lambda p, a, g: p - a[0] * g * scale, params.theta, params.alpha, grad)
+    got = learner.adapt(params, demos0, 1)
+    for a, b in zip(jax.tree.leaves(got), jax.tree.leaves(expected)):
+        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-7)

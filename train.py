@@ -1,0 +1,36 @@
+"""Meta-train a method: ``python train.py --preset NAME --run-dir DIR [overrides]``.
+
+Writes DIR/config.json, orbax checkpoints under DIR/checkpoints/ and DIR/metrics.csv; resumes
+from the latest checkpoint when DIR already holds one.
+"""
+
+from __future__ import annotations
+
+from leafjax.cli import BadInput, parse_with_preset, run_main
+
+
+def _args(p):
+    p.add_argument("--run-dir", help="run directory (created; resumed if it holds a run)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def main(argv: list[str]) -> int:
+    from leafjax import checkpoint
+    from leafjax.presets import changed_fields
+    from leafjax.trainer import train
+
+    args, cfg = parse_with_preset(argv, "train.py", _args)
+    if not args.run_dir:
+        raise BadInput("--run-dir DIR is required")
+    if checkpoint.config_path(args.run_dir).exists():
+        saved = checkpoint.read_config(args.run_dir)
+        diff = [f for f in changed_fields(saved, cfg) if f != "iterations"]
+        if diff:
+            raise BadInput(f"{args.run_dir} holds a run with a different config ({', '.join(diff)}); "
+                           "use a new --run-dir")
+    train(cfg, args.run_dir, quiet=args.quiet)
+    return 0
+
+
+if __name__ == "__main__":
+    run_main(main)
