@@ -131,7 +131,7 @@ class Learner:
                 params, opt_state = carry
                 (loss, aux), grads = jax.value_and_grad(self.outer_loss, has_aux=True)(params, batch)
                 updates, opt_state = self.optimizer.update(grads, opt_state, params)
-                return (optax.apply_updates(params, updates), opt_state), (loss, aux, optax.global_norm(grads))
+                return (optax.apply_updates(params, updates), opt_state), (loss, aux, optax.tree.norm(grads))
 
             (params, opt_state), (loss, aux, grad_norm) = jax.lax.scan(
                 update, (state.params, state.opt_state), None, length=cfg.n_meta

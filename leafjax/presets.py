@@ -12,15 +12,17 @@ _FAST_2D = dict(hidden=(64, 64), envs_per_task=20, n_meta=20)
 
 PRESETS: dict[str, tuple[Config, str]] = {
     "point_nav-biased": (
-        Config(data=DataConfig(family="point_nav", flaw="biased", bias=0.10), iterations=80, **_FAST_2D),
+        Config(data=DataConfig(family="point_nav", flaw="biased", bias=0.10), method="leaf-metric", iterations=200,
+               **_FAST_2D),
         "Table 1, point_nav: LeaF from demos biased by 10 cm",
     ),
     "point_nav-perfect": (
-        Config(data=DataConfig(family="point_nav", flaw="perfect"), iterations=80, **_FAST_2D),
+        Config(data=DataConfig(family="point_nav", flaw="perfect"), method="leaf-metric", iterations=200, **_FAST_2D),
         "point_nav from perfect demos (every method ~100% in the paper)",
     ),
     "point_nav-truncated": (
-        Config(data=DataConfig(family="point_nav", flaw="truncated", steps_left=10), iterations=80, **_FAST_2D),
+        Config(data=DataConfig(family="point_nav", flaw="truncated", steps_left=10), method="leaf-metric",
+               iterations=200, **_FAST_2D),
         "Fig. 5, point_nav: demos with only their first 10 steps",
     ),
     "tiny": (

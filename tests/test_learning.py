@@ -1,0 +1,49 @@
+"""The cheapest task must actually learn: point_nav from perfect demos in a short CPU run."""
+
+import dataclasses
+
+import jax
+import pytest
+
+from leafjax import demos, evaluate
+from leafjax.meta import Learner
+from leafjax.presets import get_preset
+from leafjax.trainer import dataset_path, train_folds
+from tasks import make
+
+ITERATIONS = 40
+
+
+@pytest.mark.slow
+def test_point_nav_perfect_learns(tmp_path):
+    cfg = dataclasses.replace(
+        get_preset("point_nav-perfect"),
+        method="leaf-metric",
+        iterations=ITERATIONS,
+        data=dataclasses.replace(get_preset("point_nav-perfect").data, n_tasks=300),
+        data_dir=str(tmp_path),
+    )
+    family = make("point_nav")
+    learner = Learner(cfg, family)
+    path = dataset_path(cfg, family)
+    train_set = demos.load_folds(path, train_folds(cfg), family)
+    heldout = demos.load_fold(path, cfg.heldout_fold, family)
+    step = jax.jit(learner.make_train_step(train_set))
+    state = learner.init_state(cfg.seed)
+    successes = []
+    for it in range(ITERATIONS):
+        state, metrics = step(state, jax.random.fold_in(state.key, it))
+        successes.append(float(metrics["train_success"]))
+
+    def heldout_rate(params, inner_steps):
+        s = evaluate.episode_successes(learner, params, heldout, 120, inner_steps, jax.random.PRNGKey(1))
+        return float(s.mean())
+
+    before = heldout_rate(learner.init_state(cfg.seed).params, cfg.inner_steps)
+    after = heldout_rate(state.params, cfg.inner_steps)
+    unadapted = heldout_rate(state.params, 0)
+    print(f"train success {successes[:3]} -> {successes[-3:]}; held-out before {before}, after {after}, "
+          f"unadapted {unadapted}")
+    assert max(successes[:3]) < 0.2, successes[:3]
+    assert after >= 0.8, (before, after, unadapted, successes[-5:])
+    assert after > before + 0.4 and after > unadapted + 0.2, (before, after, unadapted)
