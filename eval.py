@@ -71,6 +71,8 @@ def main(argv: list[str]) -> int:
         "heldout": args.demos is not None or fold == cfg.heldout_fold,
         "tasks": demo_set.n_tasks,
         "inner_steps": inner_steps,
+        "adaptation": (f"{cfg.bc_steps if inner_steps else 0} Adam steps of BC from scratch"
+                       if learner.method.kind == "bc" else f"{inner_steps} meta-learned SGD steps"),
         "checkpoint_iteration": used,
         "seed": args.seed,
         "deterministic_policy": True,

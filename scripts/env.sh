@@ -19,8 +19,12 @@ if [ ! -x .venv/bin/python ] || [ ! -f .venv/.installed ] || [ pyproject.toml -n
     py=$(find_python)
     echo "setting up .venv with $($py --version) (once)" >&2
     [ -x .venv/bin/python ] || "$py" -m venv .venv
-    .venv/bin/python -m pip install -q --upgrade pip >&2
-    .venv/bin/python -m pip install -q -e ".[test]" >&2
+    if ! { .venv/bin/python -m pip install --upgrade pip && .venv/bin/python -m pip install -e ".[test]"; } \
+        >.venv/install.log 2>&1; then
+        tail -n 30 .venv/install.log >&2
+        echo "error: installing leafjax failed; the whole log is in .venv/install.log" >&2
+        exit 1
+    fi
     touch .venv/.installed
 fi
 # shellcheck disable=SC1091

@@ -93,3 +93,20 @@ def test_one_inner_step_is_sgd_with_alpha(setup):
     got = learner.adapt(params, demos0, 1)
     for a, b in zip(jax.tree.leaves(got), jax.tree.leaves(expected)):
         np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-7)
+
+
+def test_train_step_vmaps_over_a_seed_axis(tiny_cfg):
+    """Several seeds in one call: vmap(train_step) over stacked states equals one run per seed."""
+    family = make(tiny_cfg.data.family)
+    learner = Learner(tiny_cfg, family)
+    data = demos.generate(family, dataclasses.replace(tiny_cfg.data, n_tasks=8))
+    step = learner.make_train_step(data)
+    states = [learner.init_state(s) for s in (0, 1)]
+    keys = jnp.stack([jax.random.fold_in(s.key, 0) for s in states])
+    stacked = jax.tree.map(lambda *x: jnp.stack(x), *states)
+    both, metrics = jax.jit(jax.vmap(step))(stacked, keys)
+    for i, s in enumerate(states):
+        one, m = jax.jit(step)(s, keys[i])
+        np.testing.assert_allclose(metrics["loss_last"][i], m["loss_last"], rtol=1e-4, atol=1e-6)
+        for a, b in zip(jax.tree.leaves(one.params), jax.tree.leaves(both.params)):
+            np.testing.assert_allclose(a, b[i], rtol=1e-4, atol=1e-6)
