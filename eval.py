@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from leafjax.cli import BadInput, run_main
+from leafjax.cli import run_main
 
 
 def parser() -> argparse.ArgumentParser:
@@ -26,61 +26,13 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str]) -> int:
-    import jax
-
-    from leafjax import checkpoint, demos, evaluate
-    from leafjax.demos import N_FOLDS
-    from leafjax.meta import Learner
-    from leafjax.trainer import dataset_path
-    from tasks.registry import make
+    from leafjax.evaluate import evaluate_run
 
     args = parser().parse_args(argv)
-    if not checkpoint.config_path(args.run_dir).exists():
-        raise BadInput(f"{args.run_dir}: no config.json (not a run directory written by train.py)")
-    cfg = checkpoint.read_config(args.run_dir)
-    fold = cfg.heldout_fold if args.fold is None else args.fold
-    if not 0 <= fold < N_FOLDS:
-        raise BadInput(f"--fold {fold}: folds are 0..{N_FOLDS - 1}")
-    if args.episodes < 1:
-        raise BadInput(f"--episodes {args.episodes}: must be at least 1")
-    family = make(cfg.data.family)
-    learner = Learner(cfg, family)
-    inner_steps = cfg.inner_steps if args.inner_steps is None else args.inner_steps
-    if not 0 <= inner_steps <= cfg.inner_steps and learner.method.kind == "leaf":
-        raise BadInput(f"--inner-steps {inner_steps}: the run meta-learned rates for 0..{cfg.inner_steps} steps")
-
-    params, used = None, None
-    if learner.method.kind == "leaf":
-        mgr = checkpoint.manager(args.run_dir, cfg.keep_checkpoints)
-        params_state, used = checkpoint.restore_latest(mgr, learner.init_state(cfg.seed))
-        if params_state is None:
-            raise BadInput(f"{args.run_dir}: no usable checkpoint under checkpoints/")
-        params = params_state.params
-        print(f"using checkpoint {mgr.directory / str(used)} (iteration {used})")
-    path = args.demos or dataset_path(cfg, family)
-    meta = demos.read_metadata(path, family)
-    demo_set = demos.load_fold(path, fold, family)
-
-    succ = evaluate.episode_successes(learner, params, demo_set, args.episodes, inner_steps,
-                                      jax.random.PRNGKey(args.seed))
-    result = {
-        "task": family.name,
-        "method": cfg.method,
-        "flaw": meta["flaw"],
-        "fold": fold,
-        "heldout": args.demos is not None or fold == cfg.heldout_fold,
-        "tasks": demo_set.n_tasks,
-        "inner_steps": inner_steps,
-        "adaptation": (f"{cfg.bc_steps if inner_steps else 0} Adam steps of BC from scratch"
-                       if learner.method.kind == "bc" else f"{inner_steps} meta-learned SGD steps"),
-        "checkpoint_iteration": used,
-        "seed": args.seed,
-        "deterministic_policy": True,
-        **evaluate.summarise(succ),
-    }
+    result = evaluate_run(args.run_dir, fold=args.fold, demos_path=args.demos, episodes=args.episodes,
+                          inner_steps=args.inner_steps, seed=args.seed)
     print(json.dumps(result))
     return 0
-
 
 if __name__ == "__main__":
     run_main(main)

@@ -40,13 +40,15 @@ def save(mgr: ocp.CheckpointManager, state) -> None:
     mgr.wait_until_finished()
 
 
-def restore_latest(mgr: ocp.CheckpointManager, target):
-    """The newest checkpoint that restores into ``target``'s structure, or (None, None).
+def restore_latest(mgr: ocp.CheckpointManager, target, max_step: int | None = None):
+    """The newest checkpoint (at most ``max_step``) that restores into ``target``'s structure.
 
-    A damaged newest checkpoint is skipped with a warning naming it, falling back to older ones.
+    Returns (state, step), or (None, None).  A damaged checkpoint is skipped with a warning
+    naming it, falling back to older ones.
     """
     abstract = jax.tree.map(ocp.utils.to_shape_dtype_struct, target)
-    for step in sorted(mgr.all_steps(), reverse=True):
+    steps = [s for s in mgr.all_steps() if max_step is None or s <= max_step]
+    for step in sorted(steps, reverse=True):
         try:
             return mgr.restore(step, args=ocp.args.StandardRestore(abstract)), step
         except Exception as e:  # orbax raises many types for damaged files

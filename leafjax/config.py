@@ -42,7 +42,7 @@ class Config:
 
     data: DataConfig = field(default_factory=DataConfig)
     method: str = "leaf-l2"
-    """leaf-l2 | leaf-metric | bc-few"""
+    """see `python train.py --help` for the list"""
     seed: int = 0
     """training seed (initialisation, task batches, rollouts)"""
     iterations: int = 100
@@ -57,6 +57,8 @@ class Config:
     """scale of the mean head's initial weights"""
     init_log_std: float = -1.0
     """initial log-std of the Gaussian policy"""
+    mask_obs: tuple[int, ...] = ()
+    """observation indices hidden from the policy (zeroed), e.g. for masked-state ablations"""
 
     # inner loop (the learned imitation procedure)
     inner_steps: int = 4
@@ -89,7 +91,12 @@ class Config:
 
     # behaviour cloning (bc-few baseline)
     bc_steps: int = 500
+    """bc-few: Adam steps on each task's demos"""
     bc_lr: float = 3e-3
+    bc_many_steps: int = 3000
+    """bc-many: Adam steps on minibatches of every training demo"""
+    bc_batch: int = 2048
+    """bc-many: demo steps per minibatch"""
 
     # bookkeeping
     checkpoint_every: int = 10
@@ -108,6 +115,7 @@ def from_dict(d: dict[str, Any]) -> Config:
     d = dict(d)
     data = DataConfig(**d.pop("data"))
     d["hidden"] = tuple(d["hidden"])
+    d["mask_obs"] = tuple(d.get("mask_obs", ()))
     return Config(data=data, **d)
 
 

@@ -8,7 +8,10 @@ family's flaws per demo.
 
 On disk a dataset is a folder: ``metadata.json`` and ``fold_{k}.npz`` for k in 0..4, each with
 ``task.<field>`` [N, ...], ``task_id`` [N], ``obs`` [N, K, T, obs], ``actions`` [N, K, T, act],
-``mask`` [N, K, T] and ``success`` [N, K] (whether that demo achieved its task).
+``mask`` [N, K, T] and ``success`` [N, K] (whether that demo achieved its task), and one more
+perfect demo of each task from another start state, ``perfect.obs`` [N, T, obs],
+``perfect.actions`` and ``perfect.mask``: only meta-imitation's outer objective uses it (it
+needs perfect demonstrations at meta-training time); nothing at test time does.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ from flax import struct
 from leafjax.config import DataConfig
 from tasks.base import TaskFamily
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: folds hold a held-out perfect demo per task
 N_FOLDS = 5
 FLAWS = {
     "perfect": "the expert's trajectory",
@@ -62,6 +65,7 @@ class DemoSet:
     task_id: jax.Array  # [N] int, the task's index in the whole dataset
     demos: Demos  # leaves [N, K, T, ...]
     success: jax.Array  # [N, K] bool
+    perfect: Demos  # [N, T, ...] a perfect demo of each task, for meta-imitation's outer loss
 
     @property
     def n_tasks(self) -> int:
@@ -168,7 +172,10 @@ def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
     per_task = jax.vmap(lambda task, f, k: record_demo(family, task, f, k), in_axes=(None, 0, 0))
     record = jax.jit(jax.vmap(per_task))
     demos, success = record(tasks, flaws, jax.random.split(key_demo, shape))
-    return DemoSet(task=tasks, task_id=jnp.arange(cfg.n_tasks), demos=demos, success=success)
+    perfect_flaw = _single_flaw("perfect", cfg, key_flaw, bias, family.horizon)
+    record_perfect = jax.jit(jax.vmap(lambda task, k: record_demo(family, task, perfect_flaw, k)[0]))
+    perfect = record_perfect(tasks, jax.random.split(jax.random.fold_in(key_demo, 1), cfg.n_tasks))
+    return DemoSet(task=tasks, task_id=jnp.arange(cfg.n_tasks), demos=demos, success=success, perfect=perfect)
 
 
 def fold_of(task_id: np.ndarray) -> np.ndarray:
@@ -184,7 +191,8 @@ def split_folds(demo_set: DemoSet) -> list[DemoSet]:
 # ---- disk format ----------------------------------------------------------------------------
 def dataset_name(cfg: DataConfig) -> str:
     """A folder name that changes whenever anything that shapes the demos changes."""
-    digest = hashlib.sha256(json.dumps(dataclasses.asdict(cfg), sort_keys=True).encode()).hexdigest()
+    identity = {"schema_version": SCHEMA_VERSION, **dataclasses.asdict(cfg)}
+    digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
     return f"{cfg.family}-{cfg.flaw}-{digest[:10]}"
 
 
@@ -214,6 +222,7 @@ def _fold_arrays(fold: DemoSet) -> dict[str, np.ndarray]:
         actions=np.asarray(fold.demos.actions, np.float32),
         mask=np.asarray(fold.demos.mask, bool),
         success=np.asarray(fold.success, bool),
+        **{f"perfect.{k}": np.asarray(getattr(fold.perfect, k)) for k in ("obs", "actions", "mask")},
     )
     return arrays
 
@@ -307,11 +316,28 @@ def load_fold(path: Path, fold: int, family: TaskFamily) -> DemoSet:
         fields[f.name] = jnp.asarray(arrays[name], ref.dtype)
     success = arrays.get("success", np.zeros((n, k), bool))
     return DemoSet(
+        perfect=_perfect_demos(file, arrays, n, family),
         task=type(template)(**fields),
         task_id=jnp.asarray(arrays["task_id"]),
         demos=Demos(obs=jnp.asarray(obs), actions=jnp.asarray(arrays["actions"]), mask=jnp.asarray(arrays["mask"])),
         success=jnp.asarray(success),
     )
+
+
+def _perfect_demos(file: Path, arrays: dict, n: int, family: TaskFamily) -> Demos:
+    """The optional held-out perfect demos; absent (user datasets) means all-masked zeros."""
+    t, o, a = family.horizon, family.observation_size, family.action_size
+    if "perfect.obs" not in arrays:
+        return Demos(obs=jnp.zeros((n, t, o)), actions=jnp.zeros((n, t, a)), mask=jnp.zeros((n, t), bool))
+    for name, shape, kinds in (("obs", (n, t, o), "f"), ("actions", (n, t, a), "f"), ("mask", (n, t), "b")):
+        if f"perfect.{name}" not in arrays:
+            _fail(file, f"perfect.{name}", "missing")
+        _check_array(file, f"perfect.{name}", arrays[f"perfect.{name}"], shape, kinds)
+    return Demos(**{k: jnp.asarray(arrays[f"perfect.{k}"]) for k in ("obs", "actions", "mask")})
+
+
+def has_perfect_demos(demo_set: DemoSet) -> bool:
+    return bool(np.asarray(demo_set.perfect.mask).any())
 
 
 def concat(sets: list[DemoSet]) -> DemoSet:

@@ -12,9 +12,7 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from leafjax import networks
 from leafjax.demos import Demos, DemoSet
-from leafjax.losses import l2_value
 from leafjax.meta import Learner
 from leafjax.rollout import rollout
 
@@ -33,13 +31,9 @@ def behaviour_cloning(learner: Learner, demos: Demos, key: jax.Array, steps: int
     """A policy trained from scratch on ``demos`` [K, T, ...] with Adam on the masked L2 loss."""
     cfg = learner.cfg
     theta = learner.init_params(key).theta
-    flat = Demos(
-        obs=demos.obs.reshape(-1, demos.obs.shape[-1]),
-        actions=demos.actions.reshape(-1, demos.actions.shape[-1]),
-        mask=demos.mask.reshape(-1),
-    )
+    flat = jax.tree.map(lambda x: x.reshape(-1, *x.shape[2:]), demos)
     opt = optax.adam(cfg.bc_lr)
-    loss = lambda th: l2_value({}, flat, learner.policy_mean(th, flat.obs))
+    loss = lambda th: learner.bc_loss(th, flat)
 
     def step(carry, _):
         th, state = carry
@@ -53,24 +47,50 @@ def behaviour_cloning(learner: Learner, demos: Demos, key: jax.Array, steps: int
 
 def adapted_theta(learner: Learner, params, demos: Demos, inner_steps: int, key: jax.Array):
     """The policy a method produces from one task's demos."""
-    if learner.method.kind == "bc":
+    kind = learner.method.kind
+    if kind == "bc-few":
         return behaviour_cloning(learner, demos, key, learner.cfg.bc_steps if inner_steps else 0)
+    if kind == "bc-many":
+        return params.theta
     return learner.adapt(params, demos, inner_steps)
 
 
-def episode_successes(learner: Learner, params, demo_set: DemoSet, episodes: int, inner_steps: int, key):
-    """Success ``[episodes]`` of the adapted, deterministic policy; episode e is task e mod N."""
+def describe_adaptation(learner: Learner, inner_steps: int) -> str:
+    kind = learner.method.kind
+    if kind == "bc-few":
+        return f"{learner.cfg.bc_steps if inner_steps else 0} Adam steps of BC from scratch on the task's demos"
+    if kind == "bc-many":
+        return "none: one BC policy for every task"
+    return f"{inner_steps} meta-learned SGD steps on the task's demos"
+
+
+def episode_fn(learner: Learner, demo_set: DemoSet, episodes: int, inner_steps: int):
+    """``fn(params, seed_key, key) -> success [episodes]`` of the adapted, deterministic policy.
+
+    Episode e is of task e mod N with a start state from ``key``; ``seed_key`` (the run's seed)
+    initialises the from-scratch BC policies.
+    """
     fam = learner.family
     idx = jnp.arange(episodes) % demo_set.n_tasks
 
-    def one(i, k):
-        key_adapt, key_roll = jax.random.split(k)
+    def one(params, i, key_roll, key_init):
         demos = jax.tree.map(lambda x: x[i], demo_set.demos)
         task = jax.tree.map(lambda x: x[i], demo_set.task)
-        theta = adapted_theta(learner, params, demos, inner_steps, key_adapt)
+        theta = adapted_theta(learner, params, demos, inner_steps, key_init)
         return rollout(fam, learner.policy_mean, theta, task, key_roll, 1, deterministic=True).success[0]
 
-    return jax.jit(jax.vmap(one))(idx, jax.random.split(key, episodes))
+    def run(params, seed_key, key):
+        keys_roll = jax.random.split(key, episodes)
+        keys_init = jax.random.split(seed_key, episodes)
+        return jax.vmap(one, (None, 0, 0, 0))(params, idx, keys_roll, keys_init)
+
+    return run
+
+
+def episode_successes(learner: Learner, params, demo_set: DemoSet, episodes: int, inner_steps: int, key):
+    """Success ``[episodes]`` of one run's adapted policies (see :func:`episode_fn`)."""
+    fn = episode_fn(learner, demo_set, episodes, inner_steps)
+    return jax.jit(fn)(params, jax.random.PRNGKey(learner.cfg.seed), key)
 
 
 def summarise(successes) -> dict:
@@ -78,3 +98,74 @@ def summarise(successes) -> dict:
     k = int(successes.sum())
     lo, hi = wilson_interval(k, n)
     return {"episodes": n, "successes": k, "success_rate": k / n, "ci95": [round(lo, 4), round(hi, 4)]}
+
+
+def evaluate_run(run_dir, **kw) -> dict:
+    """eval.py's work: the JSON-ready result of a run on a fold of its (or the given) demos."""
+    return evaluate_runs([run_dir], **kw)[0]
+
+
+def evaluate_runs(run_dirs, fold=None, demos_path=None, episodes: int = 200, inner_steps=None, seed: int = 0,
+                  log=print) -> list[dict]:
+    """Evaluates runs of one config that differ only in their seed, in one vmapped call."""
+    from leafjax import checkpoint, demos
+    from leafjax.cli import BadInput
+    from leafjax.demos import N_FOLDS
+    from leafjax.presets import changed_fields
+    from leafjax.trainer import dataset_path, stack
+    from tasks.registry import make
+
+    for d in run_dirs:
+        if not checkpoint.config_path(d).exists():
+            raise BadInput(f"{d}: no config.json (not a run directory written by train.py)")
+    cfgs = [checkpoint.read_config(d) for d in run_dirs]
+    cfg = cfgs[0]
+    if any(changed_fields(cfg, c) not in ([], ["seed"]) for c in cfgs):
+        raise BadInput("runs evaluated together must differ only in their seed")
+    fold = cfg.heldout_fold if fold is None else fold
+    if not 0 <= fold < N_FOLDS:
+        raise BadInput(f"--fold {fold}: folds are 0..{N_FOLDS - 1}")
+    if episodes < 1:
+        raise BadInput(f"--episodes {episodes}: must be at least 1")
+    family = make(cfg.data.family)
+    learner = Learner(cfg, family)
+    inner_steps = cfg.inner_steps if inner_steps is None else inner_steps
+    if not 0 <= inner_steps <= cfg.inner_steps and learner.method.meta_learned:
+        raise BadInput(f"--inner-steps {inner_steps}: the run meta-learned rates for 0..{cfg.inner_steps} steps")
+
+    params, used = None, [None] * len(run_dirs)
+    if learner.method.kind != "bc-few":
+        states = []
+        for i, (d, c) in enumerate(zip(run_dirs, cfgs)):
+            mgr = checkpoint.manager(d, cfg.keep_checkpoints)
+            state, used[i] = checkpoint.restore_latest(mgr, learner.init_state(c.seed))
+            if state is None:
+                raise BadInput(f"{d}: no usable checkpoint under checkpoints/")
+            log(f"using checkpoint {mgr.directory / str(used[i])} (iteration {used[i]})")
+            states.append(state.params)
+        params = stack(states)
+    path = demos_path or dataset_path(cfg, family)
+    meta = demos.read_metadata(path, family)
+    demo_set = demos.load_fold(path, fold, family)
+    fn = jax.vmap(episode_fn(learner, demo_set, episodes, inner_steps), (0 if params is not None else None, 0, None))
+    seed_keys = jnp.stack([jax.random.PRNGKey(c.seed) for c in cfgs])
+    successes = jax.jit(fn)(params, seed_keys, jax.random.PRNGKey(seed))
+    return [
+        {
+            "task": family.name,
+            "method": cfg.method,
+            "flaw": meta["flaw"],
+            "fold": fold,
+            "heldout": fold == cfg.heldout_fold,
+            "demos": str(path),
+            "tasks": demo_set.n_tasks,
+            "inner_steps": inner_steps,
+            "adaptation": describe_adaptation(learner, inner_steps),
+            "checkpoint_iteration": used[i],
+            "train_seed": c.seed,
+            "seed": seed,
+            "deterministic_policy": True,
+            **summarise(successes[i]),
+        }
+        for i, c in enumerate(cfgs)
+    ]

@@ -58,7 +58,22 @@ def metric_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
     return masked_mean(jnp.sum(residual**2, -1), demo.mask)
 
 
+def linear_init(key, obs_size: int, act_size: int, hidden: int):
+    scale = 1.0 / jnp.sqrt(obs_size + act_size)
+    return {"w": scale * jax.random.normal(key, (act_size, obs_size + act_size)), "b": jnp.zeros(act_size)}
+
+
+def linear_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
+    """DAML's learned linear loss over policy outputs and state: mean_t |W [mu_t, s*_t] + b|^2.
+
+    It does not read the demo's actions (DAML learns from videos without them).
+    """
+    f = jnp.concatenate([mu, demo.obs], -1) @ phi["w"].T + phi["b"]
+    return masked_mean(jnp.sum(f**2, -1), demo.mask)
+
+
 LOSSES: dict[str, AdaptationLoss] = {
     "l2": AdaptationLoss(init=lambda key, o, a, h: {}, value=l2_value, needs_actions=True),
     "metric": AdaptationLoss(init=metric_init, value=metric_value, needs_actions=True),
+    "linear": AdaptationLoss(init=linear_init, value=linear_value, needs_actions=False),
 }

@@ -12,6 +12,7 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 import optax
 from flax import struct
 
@@ -19,7 +20,7 @@ from leafjax import networks, ppo
 from leafjax.adapt import MetaParams, init_alpha, make_adapt
 from leafjax.config import Config
 from leafjax.demos import Demos, DemoSet
-from leafjax.losses import LOSSES
+from leafjax.losses import LOSSES, l2_value
 from leafjax.methods import get_method
 from leafjax.rollout import Trajectory, rollout
 from tasks.base import TaskFamily
@@ -42,6 +43,7 @@ class MetaBatch:
     actions: jax.Array  # [B, T, E, act]
     logp_old: jax.Array  # [B, T, E]
     advantages: jax.Array  # [B, T, E]
+    perfect: Demos  # [B, T, ...] held-out perfect demos (meta-imitation's outer objective)
 
 
 class Learner:
@@ -52,7 +54,7 @@ class Learner:
         self.family = family
         self.method = get_method(cfg.method)
         self.loss = LOSSES[self.method.loss or "l2"]
-        self.policy_mean = networks.make_policy(family.action_size, cfg.hidden, cfg.mean_init_scale)
+        self.policy_mean = networks.make_policy(family.action_size, cfg.hidden, cfg.mean_init_scale, cfg.mask_obs)
         self.adapt = make_adapt(self.policy_mean, self.loss, cfg.inner_grad_clip, cfg.first_order)
         self.optimizer = optax.chain(
             optax.clip_by_global_norm(cfg.meta_grad_clip),
@@ -77,6 +79,23 @@ class Learner:
         )
 
     def outer_loss(self, params: MetaParams, batch: MetaBatch):
+        """The method's meta-objective: PPO for LeaF, behaviour cloning for meta-imitation."""
+        if self.method.kind == "meta-imitation":
+            return self.imitation_loss(params, batch)
+        return self.ppo_loss(params, batch)
+
+    def imitation_loss(self, params: MetaParams, batch: MetaBatch):
+        """DAML's outer objective: L2 behaviour cloning of theta' on a held-out perfect demo."""
+
+        def per_task(demos, perfect):
+            theta = self.adapt(params, demos, self.cfg.inner_steps)
+            return l2_value({}, perfect, self.policy_mean(theta, perfect.obs))
+
+        loss = jax.vmap(per_task)(batch.demos, batch.perfect).mean()
+        zero = jnp.zeros(())
+        return loss, {"surrogate": loss, "entropy": zero, "approx_kl": zero, "clip_frac": zero}
+
+    def ppo_loss(self, params: MetaParams, batch: MetaBatch):
         """PPO clipped surrogate of the re-adapted policies minus an entropy bonus; scalar + aux."""
         cfg = self.cfg
 
@@ -125,6 +144,7 @@ class Learner:
             batch = MetaBatch(
                 demos=demos, obs=traj.obs, actions=traj.actions, logp_old=traj.logp,
                 advantages=jax.vmap(self.advantages)(traj),
+                perfect=jax.tree.map(lambda x: x[idx], train_set.perfect),
             )
 
             def update(carry, _):
@@ -153,3 +173,39 @@ class Learner:
             return new_state, metrics
 
         return train_step
+
+    def bc_loss(self, theta, demos: Demos) -> jax.Array:
+        """Masked L2 behaviour cloning over demo steps flattened to ``[S, ...]``."""
+        return l2_value({}, demos, self.policy_mean(theta, demos.obs))
+
+    def make_bc_many(self, train_set: DemoSet):
+        """``fit(state) -> state``: BC from scratch on minibatches of every training demo step."""
+        cfg = self.cfg
+        flat = jax.tree.map(lambda x: x.reshape(-1, *x.shape[3:]), train_set.demos)
+        valid = jnp.nonzero(flat.mask)[0]
+        opt = optax.adam(cfg.bc_lr)
+
+        def fit(state: TrainState) -> TrainState:
+            theta = state.params.theta
+
+            def step(carry, key):
+                th, opt_state = carry
+                rows = valid[jax.random.randint(key, (cfg.bc_batch,), 0, valid.shape[0])]
+                batch = jax.tree.map(lambda x: x[rows], flat)
+                grads = jax.grad(self.bc_loss)(th, batch)
+                updates, opt_state = opt.update(grads, opt_state, th)
+                return (optax.apply_updates(th, updates), opt_state), None
+
+            keys = jax.random.split(state.key, cfg.bc_many_steps)
+            (theta, _), _ = jax.lax.scan(step, (theta, opt.init(theta)), keys)
+            return state.replace(params=state.params.replace(theta=theta), step=jnp.asarray(1, jnp.int32))
+
+        return fit
+
+
+def select_region(demo_set: DemoSet, region: str) -> DemoSet:
+    """The tasks of ``region``: "all", or "left" (goal x < 0, the masked meta-imitation row)."""
+    if region == "all":
+        return demo_set
+    keep = np.asarray(jax.vmap(lambda task: task.goal)(demo_set.task))[:, 0] < 0
+    return jax.tree.map(lambda x: x[keep], demo_set)

@@ -8,9 +8,14 @@ from dataclasses import dataclass
 @dataclass(frozen=True)
 class Method:
     name: str
-    kind: str  # "leaf": meta-trained with PPO on the adapted policy; "bc": behaviour cloning
-    loss: str | None  # adaptation loss of the inner loop (leaf)
+    kind: str  # leaf | meta-imitation | bc-few | bc-many
+    loss: str | None  # adaptation loss of the inner loop (meta-learned kinds)
     description: str
+    region: str = "all"  # "left": meta-train only on tasks whose goal lies in the left half (x < 0)
+
+    @property
+    def meta_learned(self) -> bool:
+        return self.kind in ("leaf", "meta-imitation")
 
 
 METHODS: dict[str, Method] = {
@@ -18,7 +23,12 @@ METHODS: dict[str, Method] = {
     for m in [
         Method("leaf-l2", "leaf", "l2", "LeaF with the fixed L2 (behaviour-cloning) adaptation loss"),
         Method("leaf-metric", "leaf", "metric", "LeaF with a learned L2-metric / action-target loss"),
-        Method("bc-few", "bc", None, "behaviour cloning from scratch on the task's own demos"),
+        Method("meta-imitation", "meta-imitation", "linear",
+               "DAML-style: learned linear loss inside, BC of theta' on a held-out perfect demo outside"),
+        Method("meta-imitation-masked", "meta-imitation", "linear",
+               "meta-imitation meta-trained only on tasks whose goal is in the left half (Table 1)", region="left"),
+        Method("bc-few", "bc-few", None, "behaviour cloning from scratch on the task's own demos"),
+        Method("bc-many", "bc-many", None, "behaviour cloning from scratch on every training demo of the family"),
     ]
 }
 

@@ -38,10 +38,13 @@ def init_policy(key, obs_size: int, act_size: int, hidden, mean_init_scale: floa
     return {"mlp": mlp, "log_std": jnp.full((act_size,), init_log_std, jnp.float32)}
 
 
-def make_policy(act_size: int, hidden, mean_init_scale: float):
-    """Returns ``mean(theta, obs [..., obs]) -> [..., act]``."""
+def make_policy(act_size: int, hidden, mean_init_scale: float, mask_obs=()):
+    """Returns ``mean(theta, obs [..., obs]) -> [..., act]``; ``mask_obs`` dims are zeroed first."""
     module = policy_module(act_size, hidden, mean_init_scale)
-    return lambda theta, obs: module.apply(theta["mlp"], obs)
+    if not mask_obs:
+        return lambda theta, obs: module.apply(theta["mlp"], obs)
+    hidden_dims = jnp.asarray(mask_obs)
+    return lambda theta, obs: module.apply(theta["mlp"], obs.at[..., hidden_dims].set(0.0))
 
 
 def gaussian_log_prob(mean: jax.Array, log_std: jax.Array, action: jax.Array) -> jax.Array:

@@ -25,6 +25,11 @@ PRESETS: dict[str, tuple[Config, str]] = {
                iterations=200, **_FAST_2D),
         "Fig. 5, point_nav: demos with only their first 10 steps",
     ),
+    "reacher-biased": (
+        Config(data=DataConfig(family="reacher", flaw="biased", bias=0.10), method="leaf-metric", iterations=300,
+               **_FAST_2D),
+        "Table 1, reacher: LeaF from demos biased by 10 cm",
+    ),
     "tiny": (
         Config(
             data=DataConfig(family="point_nav", flaw="biased", n_tasks=50),
@@ -38,11 +43,13 @@ PRESETS: dict[str, tuple[Config, str]] = {
 DEFAULT_PRESET = "point_nav-biased"
 
 
-def get_preset(name: str) -> Config:
+def get_preset(name: str, iterations: int | None = None) -> Config:
+    """The named config; ``iterations`` (when given) shortens it, for smoke tests."""
     from tasks.registry import check_name
 
     check_name("preset", name, PRESETS)
-    return PRESETS[name][0]
+    cfg = PRESETS[name][0]
+    return cfg if iterations is None else dataclasses.replace(cfg, iterations=iterations)
 
 
 def table() -> str:

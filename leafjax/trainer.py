@@ -1,19 +1,25 @@
-"""The training driver: Python loops over iterations, logs and checkpoints; the step is jitted."""
+"""The training driver: Python loops over iterations, logs and checkpoints; the step is jitted.
+
+Several seeds of one config train together as a vmapped leading axis of the state (one compile,
+one call per iteration); each seed still has its own run directory, checkpoints and metrics.
+"""
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import time
 from pathlib import Path
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 from tqdm import tqdm
 
 from leafjax import checkpoint, demos
 from leafjax.config import Config
-from leafjax.demos import N_FOLDS
-from leafjax.meta import Learner
+from leafjax.demos import N_FOLDS, DemoError
+from leafjax.meta import Learner, select_region
 from tasks.registry import make
 
 
@@ -23,6 +29,16 @@ def train_folds(cfg: Config) -> list[int]:
 
 def dataset_path(cfg: Config, family) -> Path:
     return demos.ensure_dataset(family, cfg.data, cfg.data_dir)
+
+
+def training_set(learner: Learner, cfg: Config) -> demos.DemoSet:
+    """The training folds' tasks the method meta-trains on, checked for what it needs."""
+    family = learner.family
+    train_set = select_region(demos.load_folds(dataset_path(cfg, family), train_folds(cfg), family),
+                              learner.method.region)
+    if learner.method.kind == "meta-imitation" and not demos.has_perfect_demos(train_set):
+        raise DemoError(f"{dataset_path(cfg, family)}: field 'perfect.obs': meta-imitation needs perfect demos")
+    return train_set
 
 
 class MetricsLog:
@@ -38,6 +54,10 @@ class MetricsLog:
     def append(self, row: dict) -> None:
         self.rows.append({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
 
+    @property
+    def wall_time(self) -> float:
+        return float(self.rows[-1]["wall_time"]) if self.rows else 0.0
+
     def flush(self) -> None:
         if not self.rows:
             return
@@ -49,44 +69,81 @@ class MetricsLog:
         tmp.replace(self.path)
 
 
+def stack(trees):
+    return jax.tree.map(lambda *xs: jnp.stack(xs), *trees)
+
+
+def unstack(tree, n: int):
+    return [jax.tree.map(lambda x, i=i: x[i], tree) for i in range(n)]
+
+
+def restore_seeds(learner: Learner, cfgs: list[Config], mgrs):
+    """Each seed's state at the newest step that every seed has (fresh states if none)."""
+    fresh = [learner.init_state(c.seed) for c in cfgs]
+    latest = [checkpoint.restore_latest(m, f)[1] for m, f in zip(mgrs, fresh)]
+    if any(step is None for step in latest):
+        return fresh, 0
+    step = min(latest)
+    return [checkpoint.restore_latest(m, f, max_step=step)[0] for m, f in zip(mgrs, fresh)], step
+
+
 def train(cfg: Config, run_dir, quiet: bool = False) -> dict:
     """Meta-trains ``cfg`` into ``run_dir``, resuming from its latest checkpoint; returns the last metrics."""
-    run_dir = Path(run_dir)
+    return train_seeds(cfg, [cfg.seed], [run_dir], quiet)[0]
+
+
+def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = False) -> list[dict]:
+    """Trains one config under several seeds at once (a vmapped seed axis), one run dir each."""
+    cfgs = [dataclasses.replace(cfg, seed=s) for s in seeds]
+    run_dirs = [Path(d) for d in run_dirs]
     family = make(cfg.data.family)
     learner = Learner(cfg, family)
-    checkpoint.write_config(run_dir, cfg)
-    path = dataset_path(cfg, family)
-    if learner.method.kind != "leaf":
+    for c, d in zip(cfgs, run_dirs):
+        checkpoint.write_config(d, c)
+    dataset_path(cfg, family)
+    if not learner.method.meta_learned and learner.method.kind != "bc-many":
         if not quiet:
             print(f"{cfg.method} has no meta-training: eval.py trains it on each task's demos")
-        return {}
-    train_set = demos.load_folds(path, train_folds(cfg), family)
-    mgr = checkpoint.manager(run_dir, cfg.keep_checkpoints)
-    state = learner.init_state(cfg.seed)
-    restored, step = checkpoint.restore_latest(mgr, state)
-    if restored is not None:
-        state = restored
-        if not quiet:
-            print(f"resuming {run_dir} from iteration {step}")
-    start = int(state.step)
-    log = MetricsLog(run_dir / "metrics.csv", start)
-    train_step = jax.jit(learner.make_train_step(train_set), donate_argnums=0)
-    t0 = time.perf_counter() - (float(log.rows[-1]["wall_time"]) if log.rows else 0.0)
-    metrics = {}
+        return [{} for _ in seeds]
+    train_set = training_set(learner, cfg)
+    mgrs = [checkpoint.manager(d, cfg.keep_checkpoints) for d in run_dirs]
+    states, start = restore_seeds(learner, cfgs, mgrs)
+    if start and not quiet:
+        print(f"resuming {', '.join(map(str, run_dirs))} from iteration {start}")
+    if learner.method.kind == "bc-many":
+        if not start:
+            fitted = jax.jit(jax.vmap(learner.make_bc_many(train_set)))(stack(states))
+            for mgr, s in zip(mgrs, unstack(fitted, len(seeds))):
+                checkpoint.save(mgr, s)
+        return [{} for _ in seeds]
+    logs = [MetricsLog(d / "metrics.csv", start) for d in run_dirs]
+    train_step = jax.jit(jax.vmap(learner.make_train_step(train_set)), donate_argnums=0)
+    state = stack(states)
+    t0 = time.perf_counter() - logs[0].wall_time
+    metrics = [{} for _ in seeds]
     bar = tqdm(range(start, cfg.iterations), initial=start, total=cfg.iterations, disable=quiet,
                desc=f"{cfg.method} {cfg.data.family}-{cfg.data.flaw}", unit="it")
     for it in bar:
-        state, metrics = train_step(state, jax.random.fold_in(state.key, it))
-        metrics = {k: float(v) for k, v in jax.device_get(metrics).items()}
-        log.append({"iteration": it + 1, "wall_time": time.perf_counter() - t0, **metrics})
-        bar.set_postfix(success=f"{metrics['train_success']:.2f}", ret=f"{metrics['train_return']:.2f}")
-        if not np.isfinite(list(metrics.values())).all():
-            log.flush()
-            bad = [k for k, v in metrics.items() if not np.isfinite(v)]
+        keys = jax.vmap(jax.random.fold_in, (0, None))(state.key, it)
+        state, batch_metrics = train_step(state, keys)
+        host = jax.device_get(batch_metrics)
+        metrics = [{k: float(v[i]) for k, v in host.items()} for i in range(len(seeds))]
+        wall = time.perf_counter() - t0
+        for log, m in zip(logs, metrics):
+            log.append({"iteration": it + 1, "wall_time": wall, **m})
+        bar.set_postfix(success=f"{np.mean([m['train_success'] for m in metrics]):.2f}")
+        bad = sorted({k for m in metrics for k, v in m.items() if not np.isfinite(v)})
+        if bad:
+            for log in logs:
+                log.flush()
             raise FloatingPointError(f"non-finite {', '.join(bad)} at iteration {it + 1}; last checkpoint kept")
         if (it + 1) % cfg.checkpoint_every == 0 or it + 1 == cfg.iterations:
-            checkpoint.save(mgr, state)
-            log.flush()
-    log.flush()
-    mgr.close()
+            for mgr, s in zip(mgrs, unstack(state, len(seeds))):
+                checkpoint.save(mgr, s)
+            for log in logs:
+                log.flush()
+    for log in logs:
+        log.flush()
+    for mgr in mgrs:
+        mgr.close()
     return metrics

@@ -1,0 +1,86 @@
+"""Shared pieces of the paper's experiments: train a method under seeds, evaluate, aggregate."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from leafjax.config import Config
+from leafjax.evaluate import evaluate_runs, wilson_interval
+from leafjax.trainer import dataset_path, train_seeds
+from tasks.registry import make
+
+RESULTS = Path("results")
+
+
+def seed_dirs(root: Path, seeds) -> list[Path]:
+    return [Path(root) / f"seed{s}" for s in seeds]
+
+
+def train_method(cfg: Config, seeds, root: Path, quiet: bool = True) -> tuple[list[Path], float]:
+    """Trains ``cfg`` under every seed (one vmapped run); returns the run dirs and the wall time."""
+    dirs = seed_dirs(root, seeds)
+    dataset_path(cfg, make(cfg.data.family))  # generated outside the timing
+    t = time.perf_counter()
+    train_seeds(cfg, list(seeds), dirs, quiet=quiet)
+    return dirs, time.perf_counter() - t
+
+
+def evaluate_seeds(dirs, episodes: int, **kw) -> list[dict]:
+    return evaluate_runs(dirs, episodes=episodes, log=lambda *_: None, **kw)
+
+
+def t_interval(rates: list[float]) -> tuple[float, float]:
+    """95% Student-t interval of the mean over seeds, clipped to [0, 1]."""
+    from scipy.stats import t
+
+    n = len(rates)
+    if n < 2:
+        return 0.0, 1.0
+    half = t.ppf(0.975, n - 1) * np.std(rates, ddof=1) / math.sqrt(n)
+    mean = float(np.mean(rates))
+    return max(0.0, mean - half), min(1.0, mean + half)
+
+
+def aggregate(results: list[dict]) -> dict:
+    """Mean over seeds, a t-interval over seeds and a Wilson interval over the pooled episodes."""
+    rates = [r["success_rate"] for r in results]
+    k = sum(r["successes"] for r in results)
+    n = sum(r["episodes"] for r in results)
+    return {
+        "mean": float(np.mean(rates)),
+        "per_seed": rates,
+        "seeds": len(rates),
+        "episodes_per_seed": results[0]["episodes"],
+        "seed_ci95": [round(x, 4) for x in t_interval(rates)],
+        "pooled_ci95": [round(x, 4) for x in wilson_interval(k, n)],
+    }
+
+
+def fmt_rate(agg: dict) -> str:
+    lo, hi = agg["pooled_ci95"]
+    slo, shi = agg["seed_ci95"]
+    return f"{100 * agg['mean']:.1f} [{100 * lo:.1f}, {100 * hi:.1f}] (seeds [{100 * slo:.1f}, {100 * shi:.1f}])"
+
+
+def write(name: str, payload: dict, markdown: str) -> None:
+    RESULTS.mkdir(exist_ok=True)
+    (RESULTS / f"{name}.json").write_text(json.dumps(payload, indent=2))
+    (RESULTS / f"{name}.md").write_text(markdown)
+    print(markdown)
+
+
+def with_method(cfg: Config, method: str) -> Config:
+    return dataclasses.replace(cfg, method=method)
+
+
+def device() -> str:
+    import jax
+
+    d = jax.devices()[0]
+    return f"{d.platform}:{d.device_kind}"

@@ -1,0 +1,75 @@
+"""A test-time sweep over a flaw parameter: LeaF meta-trained once, BC from scratch at each point.
+
+Each point is a dataset with the same tasks (same dataset seed and size) and a different flaw, so
+the held-out fold holds the same held-out tasks at every point.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+
+from experiments.common import RESULTS, aggregate, device, evaluate_seeds, train_method, with_method, write
+from leafjax.config import DataConfig
+from leafjax.demos import ensure_dataset
+from leafjax.presets import get_preset
+from tasks.registry import make
+
+
+def run_sweep(name: str, preset: str, points: list[tuple[float, DataConfig]], xlabel: str, seeds, episodes: int,
+              leaf_method: str = "leaf-metric", iterations: int | None = None) -> dict:
+    base = get_preset(preset, iterations=iterations)
+    family = make(base.data.family)
+    runs = RESULTS / "runs" / name
+    leaf_dirs, leaf_wall = train_method(with_method(base, leaf_method), seeds, runs / leaf_method)
+    bc_dirs, _ = train_method(with_method(base, "bc-few"), seeds, runs / "bc-few")
+    rows = []
+    for x, data in points:
+        path = ensure_dataset(family, data, base.data_dir)
+        for method, dirs in ((leaf_method, leaf_dirs), ("bc-few", bc_dirs)):
+            agg = aggregate(evaluate_seeds(dirs, episodes, demos_path=str(path)))
+            rows.append({"x": x, "method": method, **agg})
+            print(f"{name} {xlabel}={x:g} {method}: {agg['mean']:.3f} {agg['pooled_ci95']}", flush=True)
+    payload = {"device": device(), "preset": preset, "seeds": list(seeds), "episodes_per_seed": episodes,
+               "leaf_train_wall_s": round(leaf_wall, 1), "xlabel": xlabel, "rows": rows}
+    RESULTS.mkdir(exist_ok=True)
+    with (RESULTS / f"{name}.csv").open("w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow([xlabel, "method", "success_mean", "pooled_ci95_lo", "pooled_ci95_hi", "per_seed"])
+        for r in rows:
+            w.writerow([r["x"], r["method"], f"{r['mean']:.4f}", *r["pooled_ci95"],
+                        " ".join(f"{v:.3f}" for v in r["per_seed"])])
+    plot(name, rows, xlabel, f"{preset}: LeaF meta-trained once vs BC from scratch")
+    lines = [f"# {name}", "", f"{xlabel} | method | success (mean of {len(seeds)} seeds) | pooled 95% CI", "---|---|---|---"]
+    lines += [f"{r['x']:g} | {r['method']} | {r['mean']:.3f} | {r['pooled_ci95']}" for r in rows]
+    write(name, payload, "\n".join(lines) + "\n")
+    return payload
+
+
+def plot(name: str, rows: list[dict], xlabel: str, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 3.6))
+    for method in dict.fromkeys(r["method"] for r in rows):
+        rs = [r for r in rows if r["method"] == method]
+        xs = [r["x"] for r in rs]
+        ax.plot(xs, [r["mean"] for r in rs], marker="o", label=method)
+        ax.fill_between(xs, [r["pooled_ci95"][0] for r in rs], [r["pooled_ci95"][1] for r in rs], alpha=0.2)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("held-out success rate")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title(title, fontsize=9)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(RESULTS / f"{name}.png", dpi=120)
+
+
+def data_points(preset: str, **sweep) -> list[tuple[float, DataConfig]]:
+    """One DataConfig per value of the single swept field, e.g. ``bias=[0, 0.05]``."""
+    ((field, values),) = sweep.items()
+    data = get_preset(preset).data
+    flaw = {"bias": "biased", "steps_left": "truncated"}[field]
+    return [(v, dataclasses.replace(data, flaw=flaw, **{field: v})) for v in values]
