@@ -108,7 +108,7 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
     train_set = training_set(learner, cfg)
     mgrs = [checkpoint.manager(d, cfg.keep_checkpoints) for d in run_dirs]
     states, start = restore_seeds(learner, cfgs, mgrs)
-    if start and not quiet:
+    if start:  # said even with --quiet: a resumed run must never pass for a fresh one
         print(f"resuming {', '.join(map(str, run_dirs))} from iteration {start}")
     if learner.method.kind == "bc-many":
         if not start:

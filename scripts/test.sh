@@ -2,4 +2,8 @@
 # Runs the whole test suite (slow end-to-end tests included) on the CPU.
 source "$(dirname "$0")/env.sh"
 export JAX_PLATFORMS=cpu
+# The CLI tests start fresh processes on the same tiny preset: a persistent compilation cache
+# lets later ones reuse the first one's compiles.
+export JAX_COMPILATION_CACHE_DIR=${JAX_COMPILATION_CACHE_DIR:-$PWD/.cache/jax}
+export JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS=1
 python -m pytest -q "$@"
