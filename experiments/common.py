@@ -68,11 +68,12 @@ def fmt_rate(agg: dict) -> str:
     return f"{100 * agg['mean']:.1f} [{100 * lo:.1f}, {100 * hi:.1f}] (seeds [{100 * slo:.1f}, {100 * shi:.1f}])"
 
 
-def write(name: str, payload: dict, markdown: str) -> None:
+def write(name: str, payload: dict, markdown: str, quiet: bool = False) -> None:
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / f"{name}.json").write_text(json.dumps(payload, indent=2))
     (RESULTS / f"{name}.md").write_text(markdown)
-    print(markdown)
+    if not quiet:
+        print(markdown)
 
 
 def with_method(cfg: Config, method: str) -> Config:

@@ -46,6 +46,10 @@ def main() -> None:
             payload["rows"].append({"family": family, "row": label, "method": method, "paper": paper,
                                     "train_wall_s": round(wall, 1), "run_dirs": [str(d) for d in dirs], **agg})
             print(f"{family} {method}: {fmt_rate(agg)} in {wall:.0f} s", flush=True)
+            write_table(payload, args)  # after every row, so an interrupted run keeps what it measured
+
+
+def write_table(payload: dict, args) -> None:
     lines = [
         "# Table 1: demos biased by 10 cm (held-out fold)",
         "",
@@ -59,7 +63,7 @@ def main() -> None:
     for r in payload["rows"]:
         lines.append(f"| {r['row']} (`{r['method']}`) | {r['family']} | {r['paper']} | {fmt_rate(r)} | "
                      f"{r['train_wall_s']} |")
-    write("table1", payload, "\n".join(lines) + "\n")
+    write("table1", payload, "\n".join(lines) + "\n", quiet=True)
 
 
 if __name__ == "__main__":
