@@ -4,26 +4,10 @@
 steps; BC is trained from scratch on each point's demos.  Writes ``results/fig4.png``/``.csv``.
 """
 
-from __future__ import annotations
-
-import argparse
-
 import numpy as np
 
-from experiments.sweep import data_points, run_sweep
-
-
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__)
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    p.add_argument("--episodes", type=int, default=200)
-    p.add_argument("--iterations", type=int, default=None, help="override the preset's (smoke tests only)")
-    args = p.parse_args()
-    biases = [round(float(b), 4) for b in np.linspace(0.0, 0.208, 9)]
-    run_sweep("fig4", "point_nav-perfect", data_points("point_nav-perfect", bias=biases), "bias (m)",
-              args.seeds, args.episodes,
-              iterations=args.iterations)
-
+from experiments.sweep import sweep_main
 
 if __name__ == "__main__":
-    main()
+    biases = [round(float(b), 4) for b in np.linspace(0.0, 0.208, 9)]
+    sweep_main("fig4", "point_nav-perfect", "bias", biases, "bias (m)", __doc__)

@@ -73,3 +73,16 @@ def data_points(preset: str, **sweep) -> list[tuple[float, DataConfig]]:
     data = get_preset(preset).data
     flaw = {"bias": "biased", "steps_left": "truncated"}[field]
     return [(v, dataclasses.replace(data, flaw=flaw, **{field: v})) for v in values]
+
+
+def sweep_main(name: str, preset: str, field: str, values: list, xlabel: str, doc: str) -> None:
+    """The command line shared by the sweep figures."""
+    import argparse
+
+    p = argparse.ArgumentParser(description=doc)
+    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--episodes", type=int, default=200)
+    p.add_argument("--iterations", type=int, default=None, help="override the preset's (smoke tests only)")
+    args = p.parse_args()
+    run_sweep(name, preset, data_points(preset, **{field: values}), xlabel, args.seeds, args.episodes,
+              iterations=args.iterations)

@@ -16,9 +16,34 @@ import jax
 import jax.numpy as jnp
 import mujoco
 from brax.envs.base import Env, State
+from flax import struct
 from mujoco import mjx
 
 Task = Any  # a flax.struct.dataclass of arrays, family specific
+
+
+@struct.dataclass
+class TargetsTask:
+    """A goal among several targets: the 2D families' task."""
+
+    targets: jax.Array  # [n_targets, dim] target positions (m), in observation slot order
+    goal_idx: jax.Array  # [] int32, which slot is the goal
+
+    @property
+    def goal(self) -> jax.Array:
+        return self.targets[self.goal_idx]
+
+
+def velocity_servo(joint: str, gain: float, max_speed: float) -> str:
+    """MJCF for a velocity servo on ``joint``: force = gain * (max_speed * ctrl - qvel)."""
+    return (f'<general joint="{joint}" ctrlrange="-1 1" ctrllimited="true" gainprm="{gain * max_speed}" '
+            f'biastype="affine" biasprm="0 0 {-gain}"/>')
+
+
+def mocap_marker(name: str, pos: str, geom: str, rgba: str) -> str:
+    """MJCF for a collision-free mocap body that shows a target in renders."""
+    return (f'<body name="{name}" mocap="true" pos="{pos}"><geom {geom} rgba="{rgba}" contype="0" '
+            f'conaffinity="0"/></body>')
 
 
 class TaskFamily(Env, abc.ABC):

@@ -13,10 +13,9 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import mujoco
-from flax import struct
 from mujoco import mjx
 
-from tasks.base import TaskFamily
+from tasks.base import TargetsTask, TaskFamily, mocap_marker, velocity_servo
 
 HALF_WIDTH = 0.2  # m: targets and start positions are uniform in [-0.2, 0.2]^2
 MAX_SPEED = 0.3  # m/s at |action| = 1
@@ -41,29 +40,18 @@ _XML = f"""
       <joint name="y" type="slide" axis="0 1 0"/>
       <geom type="sphere" size="0.01" mass="0.1" rgba="0.2 0.4 0.9 1"/>
     </body>
-    <body name="target0" mocap="true" pos="0.1 0 0.005">
-      <geom type="sphere" size="0.02" rgba="0.8 0.2 0.2 0.6" contype="0" conaffinity="0"/>
-    </body>
-    <body name="target1" mocap="true" pos="-0.1 0 0.005">
-      <geom type="sphere" size="0.02" rgba="0.5 0.5 0.5 0.6" contype="0" conaffinity="0"/>
-    </body>
+    {mocap_marker("target0", "0.1 0 0.005", 'type="sphere" size="0.02"', "0.8 0.2 0.2 0.6")}
+    {mocap_marker("target1", "-0.1 0 0.005", 'type="sphere" size="0.02"', "0.5 0.5 0.5 0.6")}
   </worldbody>
   <actuator>
-    <general joint="x" ctrlrange="-1 1" ctrllimited="true" gainprm="{2.0 * MAX_SPEED}" biastype="affine" biasprm="0 0 -2"/>
-    <general joint="y" ctrlrange="-1 1" ctrllimited="true" gainprm="{2.0 * MAX_SPEED}" biastype="affine" biasprm="0 0 -2"/>
+    {velocity_servo("x", 2.0, MAX_SPEED)}
+    {velocity_servo("y", 2.0, MAX_SPEED)}
   </actuator>
 </mujoco>
 """
 
 
-@struct.dataclass
-class PointNavTask:
-    targets: jax.Array  # [2, 2] target positions (m), in observation slot order
-    goal_idx: jax.Array  # [] int32, which slot is the goal
-
-    @property
-    def goal(self) -> jax.Array:
-        return self.targets[self.goal_idx]
+PointNavTask = TargetsTask  # targets [2, 2]
 
 
 class PointNav(TaskFamily):

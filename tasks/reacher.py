@@ -20,10 +20,9 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 import mujoco
-from flax import struct
 from mujoco import mjx
 
-from tasks.base import TaskFamily
+from tasks.base import TargetsTask, TaskFamily, mocap_marker, velocity_servo
 
 LINK_LENGTH = 0.12  # m, both links
 REACH = 2 * LINK_LENGTH
@@ -58,29 +57,18 @@ _XML = f"""
         <site name="fingertip" pos="{LINK_LENGTH} 0 0" size="0.012" rgba="0.1 0.1 0.1 1"/>
       </body>
     </body>
-    <body name="target0" mocap="true" pos="0.1 0 0.01">
-      <geom type="box" size="0.015 0.015 0.015" rgba="0.8 0.2 0.2 0.6" contype="0" conaffinity="0"/>
-    </body>
-    <body name="target1" mocap="true" pos="-0.1 0 0.01">
-      <geom type="box" size="0.015 0.015 0.015" rgba="0.5 0.5 0.5 0.6" contype="0" conaffinity="0"/>
-    </body>
+    {mocap_marker("target0", "0.1 0 0.01", 'type="box" size="0.015 0.015 0.015"', "0.8 0.2 0.2 0.6")}
+    {mocap_marker("target1", "-0.1 0 0.01", 'type="box" size="0.015 0.015 0.015"', "0.5 0.5 0.5 0.6")}
   </worldbody>
   <actuator>
-    <general joint="shoulder" ctrlrange="-1 1" ctrllimited="true" gainprm="{SERVO_GAIN * MAX_JOINT_SPEED}" biastype="affine" biasprm="0 0 {-SERVO_GAIN}"/>
-    <general joint="elbow" ctrlrange="-1 1" ctrllimited="true" gainprm="{SERVO_GAIN * MAX_JOINT_SPEED}" biastype="affine" biasprm="0 0 {-SERVO_GAIN}"/>
+    {velocity_servo("shoulder", SERVO_GAIN, MAX_JOINT_SPEED)}
+    {velocity_servo("elbow", SERVO_GAIN, MAX_JOINT_SPEED)}
   </actuator>
 </mujoco>
 """
 
 
-@struct.dataclass
-class ReacherTask:
-    targets: jax.Array  # [2, 2] target positions (m), in observation slot order
-    goal_idx: jax.Array  # [] int32, which slot is the goal
-
-    @property
-    def goal(self) -> jax.Array:
-        return self.targets[self.goal_idx]
+ReacherTask = TargetsTask  # targets [2, 2]
 
 
 def _wrap(angle: jax.Array) -> jax.Array:
