@@ -42,16 +42,14 @@ def parse_with_preset(argv: list[str], prog: str, extra: Callable[[argparse.Argu
     from leafjax.presets import DEFAULT_PRESET, get_preset, table
 
     pre = argparse.ArgumentParser(prog=prog, add_help=False)
-    pre.add_argument("--preset", default=DEFAULT_PRESET)
+    pre.add_argument("--preset", default=DEFAULT_PRESET, help=f"a named config (default {DEFAULT_PRESET})")
     extra(pre)
     known, rest = pre.parse_known_args(argv)
-    methods = "\n".join(f"  {m.name:12} {m.description}" for m in METHODS.values())
-    description = (
-        f"{pre.format_usage().strip()} [overrides]\n\n--preset NAME picks a named config "
-        f"(default {DEFAULT_PRESET}); the flags below override its fields.\n\n"
-        f"presets:\n{table()}\n\nmethods:\n{methods}"
-    )
+    description = (f"--preset NAME picks a named config (default {DEFAULT_PRESET}); the flags below override "
+                   "its fields. Presets, methods and the other arguments are listed above.")
     if any(a in ("-h", "--help") for a in argv):
+        methods = "\n".join(f"  {m.name:22} {m.description}" for m in METHODS.values())
         pre.print_help()
+        print(f"\npresets:\n{table()}\n\nmethods:\n{methods}\n")
     cfg = tyro.cli(Config, default=get_preset(known.preset), args=rest, prog=prog, description=description)
     return known, cfg
