@@ -26,7 +26,7 @@ PRESETS: dict[str, tuple[Config, str]] = {
         "Fig. 5, point_nav: demos with only their first 10 steps",
     ),
     "reacher-biased": (
-        Config(data=DataConfig(family="reacher", flaw="biased", bias=0.10), method="leaf-metric", iterations=300,
+        Config(data=DataConfig(family="reacher", flaw="biased", bias=0.10), method="leaf-metric", iterations=600,
                **_FAST_2D),
         "Table 1, reacher: LeaF from demos biased by 10 cm",
     ),

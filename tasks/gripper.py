@@ -3,10 +3,9 @@
 Scene (``build_scene(n_doors, n_boxes)``): a table plane at z = 0; a two-finger gripper without an
 arm, moved by x/y/z velocity servos on slide joints, whose fingers hang below the hand and close
 along world x; ``n_doors`` doors in a row at the back (each a panel on a damped vertical hinge,
-hung on a mocap frame so that the layout can be jittered per task, with a vertical bar handle in
-front of it); ``n_boxes`` free boxes on the table in front of the doors.
+with a vertical bar handle in front of it, free to spin about its own axis); ``n_boxes`` free boxes on the table in front of the doors.
 
-Task (``GripperTask``): the door frames' positions, the boxes' start positions and ``goal_idx``:
+Task (``GripperTask``): the boxes' start positions and ``goal_idx``:
 ``goal_idx < n_doors`` means "open door ``goal_idx``", otherwise "pick box ``goal_idx - n_doors``".
 ``door`` is (3 doors, 0 boxes), ``pick`` (0, 3), ``mixed`` (3, 3) with any of the six tasks.
 
@@ -38,21 +37,21 @@ from mujoco import mjx
 from tasks.base import TaskFamily
 
 # ---- physics constants -------------------------------------------------------------------------
-TIMESTEP = 0.01  # s: contact time constant 0.02 s needs <= 0.01 s steps
-N_FRAMES = 4  # physics steps per control step: a control step is 0.04 s, an episode 4 s
+TIMESTEP = 0.02  # s
+N_FRAMES = 2  # physics steps per control step: a control step is 0.04 s, an episode 4 s
 HORIZON = 100
 MAX_SPEED = 0.5  # m/s at |action| = 1
 HAND_KV = 20.0  # N s/m: velocity servo gain; time constant hand mass / kv = 0.02 s
 HAND_MASS = 0.3  # kg (palm; each finger adds FINGER_MASS)
 FINGER_MASS = 0.05
-FINGER_RADIUS = 0.008  # m: capsule fingers, vertical
+FINGER_RADIUS = 0.008  # m: capsule fingers, horizontal along y (pointing forward)
 FINGER_HALF = 0.015  # m: half length of a finger's capsule segment
 FINGER_OPEN = 0.05  # m: finger axis to grasp centre when fully open (gap 8.4 cm)
 FINGER_TRAVEL = FINGER_OPEN - FINGER_RADIUS  # m: closure q at which the fingers touch
 GRIP_KP = 100.0  # N/m: finger position servo
 GRIP_KD = 4.5  # N s/m: about critical for a 5 cm finger
 GRIP_TARGET_CLOSED = 0.06  # m: target closure at grip = +1, beyond FINGER_TRAVEL so it squeezes
-HAND_Z_MIN = FINGER_RADIUS + FINGER_HALF + 0.001  # grasp centre height at which fingertips touch z=0
+HAND_Z_MIN = FINGER_RADIUS + 0.001  # grasp centre height at which the fingers touch z = 0
 
 # Workspace of the grasp centre (the hand's slide joints are limited to it).
 WORKSPACE = ((-0.5, 0.5), (-0.35, 0.35), (HAND_Z_MIN, 0.35))
@@ -67,11 +66,14 @@ DOOR_THICK = 0.02
 DOOR_MASS = 0.5
 DOOR_DAMPING = 0.1  # N m s/rad: a door moves only while pulled and stays where it is left
 DOOR_RANGE = 1.75  # rad: opening limit (100 deg)
-DOOR_JITTER = 0.03  # m: uniform jitter of each door frame in x and y per task
 HANDLE_RADIUS = 0.01
 HANDLE_HALF = 0.04
 HANDLE_OFFSET = (0.22, -0.06, 0.12)  # handle bar centre in the door frame (closed: world axes)
 HANDLE_ARM = math.hypot(HANDLE_OFFSET[0], HANDLE_OFFSET[1])
+# The bar spins freely about its own axis: a door turns under the grasp, and a bar fixed to it would
+# have to slide against both fingers in opposite directions, which cancels their friction and lets
+# the bar slip out of the grasp.  The armature keeps the tiny bar inertia well conditioned.
+HANDLE_ARMATURE = 1e-4
 DOOR_SUCCESS = 0.20  # m of handle displacement
 
 # Boxes: start inside one of N_BOXES columns of the table (a random permutation), so they never
@@ -109,7 +111,7 @@ def build_scene(n_doors: int, n_boxes: int) -> str:
     doors, boxes, pairs = [], [], []
     for i in range(n_doors):
         doors.append(f"""
-    <body name="door{i}_frame" mocap="true" pos="{_door_frame_x(i)} {DOOR_Y} 0">
+    <body name="door{i}_frame" pos="{_door_frame_x(i)} {DOOR_Y} 0">
       <geom type="box" size="0.01 0.02 {DOOR_HEIGHT / 2}" pos="-0.01 {DOOR_THICK / 2} {DOOR_HEIGHT / 2}" rgba="0.4 0.3 0.2 1"/>
       <body name="door{i}">
         <joint name="door{i}" type="hinge" axis="0 0 -1" range="0 {DOOR_RANGE}" damping="{DOOR_DAMPING}"/>
@@ -117,8 +119,10 @@ def build_scene(n_doors: int, n_boxes: int) -> str:
               pos="{DOOR_WIDTH / 2} {DOOR_THICK / 2} {DOOR_HEIGHT / 2}" mass="{DOOR_MASS}" rgba="0.75 0.6 0.4 1"/>
         <geom type="box" size="0.006 {-hy / 2} 0.006" pos="{hx} {hy / 2} {hz + HANDLE_HALF}" mass="0" rgba="0.3 0.3 0.3 1"/>
         <geom type="box" size="0.006 {-hy / 2} 0.006" pos="{hx} {hy / 2} {hz - HANDLE_HALF}" mass="0" rgba="0.3 0.3 0.3 1"/>
-        <geom name="door{i}_handle" type="capsule" size="{HANDLE_RADIUS} {HANDLE_HALF}" pos="{hx} {hy} {hz}"
-              mass="0.02" rgba="0.2 0.2 0.2 1"/>
+        <body name="door{i}_handle" pos="{hx} {hy} {hz}">
+          <joint name="door{i}_handle" type="hinge" axis="0 0 1" armature="{HANDLE_ARMATURE}"/>
+          <geom name="door{i}_handle" type="capsule" size="{HANDLE_RADIUS} {HANDLE_HALF}" mass="0.02" rgba="0.2 0.2 0.2 1"/>
+        </body>
       </body>
     </body>""")
         for f in ("finger_l", "finger_r"):
@@ -134,7 +138,10 @@ def build_scene(n_doors: int, n_boxes: int) -> str:
         pairs.append(f'<pair geom1="table" geom2="box{j}" condim="3" friction="{_TABLE_FRICTION}"/>')
     kv, vmax = HAND_KV, MAX_SPEED
     mid = GRIP_TARGET_CLOSED / 2  # closure target = mid * (1 + grip)
-    finger = (f'type="capsule" size="{FINGER_RADIUS} {FINGER_HALF}" mass="{FINGER_MASS}" '
+    # Fingers are capsules along y, crossing the vertical handle bars at right angles: the contact
+    # normal is then along x wherever along the finger the bar sits (two round fingers squeezing a
+    # parallel round bar would push it out of the grasp at the slightest offset).
+    finger = (f'type="capsule" size="{FINGER_RADIUS} {FINGER_HALF}" zaxis="0 1 0" mass="{FINGER_MASS}" '
               f'rgba="0.3 0.3 0.35 1"')
     # Why these options:
     # - iterations 4 / ls_iterations 8: MJX's Newton solver converges in a few iterations on these
@@ -150,7 +157,7 @@ def build_scene(n_doors: int, n_boxes: int) -> str:
     return f"""
 <mujoco model="gripper_{n_doors}doors_{n_boxes}boxes">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{TIMESTEP}" iterations="4" ls_iterations="8" integrator="Euler" cone="pyramidal">
+  <option timestep="{TIMESTEP}" iterations="4" ls_iterations="8" integrator="Euler" cone="elliptic" impratio="10">
     <flag eulerdamp="disable"/>
   </option>
   <default>
@@ -164,7 +171,7 @@ def build_scene(n_doors: int, n_boxes: int) -> str:
       <joint name="hand_x" type="slide" axis="1 0 0" range="{x0} {x1}"/>
       <joint name="hand_y" type="slide" axis="0 1 0" range="{y0} {y1}"/>
       <joint name="hand_z" type="slide" axis="0 0 1" range="{z0} {z1}"/>
-      <geom type="box" size="{FINGER_OPEN + 0.012} 0.012 0.008" pos="0 0 {FINGER_HALF + 0.016}" mass="{HAND_MASS}" rgba="0.3 0.4 0.8 1"/>
+      <geom type="box" size="{FINGER_OPEN + 0.012} 0.008 0.012" pos="0 {-FINGER_HALF - 0.016} 0" mass="{HAND_MASS}" rgba="0.3 0.4 0.8 1"/>
       <body name="finger_l" pos="{-FINGER_OPEN} 0 0" gravcomp="1">
         <joint name="finger_l" type="slide" axis="1 0 0" range="0 {FINGER_TRAVEL}"/>
         <geom name="finger_l" {finger}/>
@@ -193,3 +200,287 @@ def build_scene(n_doors: int, n_boxes: int) -> str:
   </actuator>
 </mujoco>
 """
+
+
+# ---- scripted expert -----------------------------------------------------------------------------
+EXPERT_GAIN = 8.0  # 1/s: commanded velocity = gain * position error
+PRE_GRASP = 0.08  # m: a door's handle is approached along +y from this far in front of it
+LANE = 0.01  # m: x/z alignment with the handle before moving in along y
+NEAR = 0.008  # m: close the fingers within this distance of the grasp point
+DOOR_OPEN_ANGLE = math.radians(70)  # the expert pulls to here: handle displacement 0.26 m
+PULL_LEAD = 0.04  # m: while pulling, aim this far ahead of the handle along its arc
+CARRY_SPEED = 0.2  # m/s: at most this fast (per axis) with an object in hand, so it does not slip
+FINGERS_OPEN = 0.005  # m: closure below which the fingers count as open
+FINGERS_STILL = 0.02  # m/s: the grasp is settled (fingers still) before pulling or lifting
+SAFE_Z = 0.07  # m: grasp-centre height at which open fingers clear the boxes
+GESTURE_ABOVE = 0.05  # m: the pick gesture hovers this far above the box's top face
+CLOSURE_ON_BAR = FINGER_TRAVEL - HANDLE_RADIUS
+CLOSURE_ON_BOX = FINGER_TRAVEL - BOX_HALF
+
+
+@struct.dataclass
+class GripperTask:
+    box_pos: jax.Array  # [n_boxes, 3] box start centres (m), in observation slot order
+    goal_idx: jax.Array  # [] int32: < n_doors opens that door, else picks box goal_idx - n_doors
+
+
+def _rot_open(v: jax.Array, angle: jax.Array) -> jax.Array:
+    """Rotates ``v`` [..., 3] about -z by ``angle`` [...] (the doors' opening direction)."""
+    c, s = jnp.cos(angle), jnp.sin(angle)
+    return jnp.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1], v[..., 2]], -1)
+
+
+def _velocity_action(target: jax.Array, pos: jax.Array, grip: jax.Array, max_speed=MAX_SPEED) -> jax.Array:
+    """P-control towards ``target`` at most ``max_speed`` per axis, and the grip command: [4]."""
+    vel = jnp.clip(EXPERT_GAIN * (target - pos), -max_speed, max_speed) / MAX_SPEED
+    return jnp.concatenate([vel, grip[None]])
+
+
+class GripperFamily(TaskFamily):
+    """A gripper scene with ``n_doors`` doors and ``n_boxes`` boxes; tasks open one or pick one."""
+
+    horizon = HORIZON
+    goal_dim = 3
+    n_doors: int
+    n_boxes: int
+
+    def __init__(self):
+        mj_model = mujoco.MjModel.from_xml_string(build_scene(self.n_doors, self.n_boxes))
+        super().__init__(mj_model, n_frames=N_FRAMES)
+        qadr = lambda name: int(mj_model.jnt_qposadr[mj_model.joint(name).id])
+        vadr = lambda name: int(mj_model.jnt_dofadr[mj_model.joint(name).id])
+        self._fingers_q = jnp.array([qadr("finger_l"), qadr("finger_r")])
+        self._fingers_v = jnp.array([vadr("finger_l"), vadr("finger_r")])
+        self._hinge_q = jnp.array([qadr(f"door{i}") for i in range(self.n_doors)], jnp.int32)
+        self._box_q = jnp.array([qadr(f"box{j}") for j in range(self.n_boxes)], jnp.int32)
+        # Door frames (hinge feet) are fixed: MJX places a mocap body after the kinematic tree, so
+        # a hinged child of a mocap frame would not follow it, and per-task door positions would
+        # need a per-env model.
+        self._door_frames = jnp.array([[_door_frame_x(i), DOOR_Y, 0.0] for i in range(self.n_doors)]).reshape(-1, 3)
+
+    # ---- scene readouts (pure functions of the physics state) --------------------------------
+    def gripper_pos(self, data: mjx.Data) -> jax.Array:
+        """The grasp centre [3] (the hand's slide joints are world coordinates)."""
+        return data.qpos[:3]
+
+    def closure(self, data: mjx.Data) -> jax.Array:
+        """Mean finger travel from fully open [] (m); ``FINGER_TRAVEL`` is fully closed."""
+        return jnp.mean(data.qpos[self._fingers_q])
+
+    def door_angles(self, data: mjx.Data) -> jax.Array:
+        return data.qpos[self._hinge_q]
+
+    def handle_pos(self, data: mjx.Data) -> jax.Array:
+        """Handle bar centres [n_doors, 3], exact for the current joint positions."""
+        offset = jnp.broadcast_to(jnp.array(HANDLE_OFFSET), (self.n_doors, 3))
+        return self._door_frames + _rot_open(offset, self.door_angles(data))
+
+    def handle_closed(self) -> jax.Array:
+        return self._door_frames + jnp.array(HANDLE_OFFSET)
+
+    def box_pos(self, data: mjx.Data) -> jax.Array:
+        """Box centres [n_boxes, 3]."""
+        return data.qpos[self._box_q[:, None] + jnp.arange(3)]
+
+    def box_goal(self, task: GripperTask) -> jax.Array:
+        """Each box's goal location [n_boxes, 3]: LIFT straight above its start."""
+        return task.box_pos + jnp.array([0.0, 0.0, LIFT])
+
+    def box_in_hand(self, data: mjx.Data) -> jax.Array:
+        """[n_boxes] bool: the box is between the fingers, which are closed on it."""
+        rel = self.box_pos(data) - self.gripper_pos(data)
+        q = self.closure(data)
+        squeezing = (q > CLOSURE_ON_BOX - 0.01) & (q < CLOSURE_ON_BOX + 0.008)
+        between = (
+            (jnp.abs(rel[:, 0]) < 0.012)
+            & (jnp.abs(rel[:, 1]) < BOX_HALF + FINGER_HALF)
+            & (jnp.abs(rel[:, 2]) < BOX_HALF)
+        )
+        return squeezing & between
+
+    def fingers_open(self, data: mjx.Data) -> jax.Array:
+        return self.closure(data) < FINGERS_OPEN
+
+    def fingers_still(self, data: mjx.Data) -> jax.Array:
+        return jnp.abs(jnp.mean(data.qvel[self._fingers_v])) < FINGERS_STILL
+
+    def handle_in_hand(self, data: mjx.Data) -> jax.Array:
+        """[n_doors] bool: the handle bar is between the fingers, which are closed on it."""
+        rel = self.handle_pos(data) - self.gripper_pos(data)
+        q = self.closure(data)
+        squeezing = (q > CLOSURE_ON_BAR - 0.004) & (q < FINGER_TRAVEL - 0.003)
+        between = (
+            (jnp.abs(rel[:, 0]) < 0.012)
+            & (jnp.abs(rel[:, 1]) < HANDLE_RADIUS + FINGER_HALF)
+            & (jnp.abs(rel[:, 2]) < HANDLE_HALF)
+        )
+        return squeezing & between
+
+    # ---- the task distribution ---------------------------------------------------------------
+    def sample_task(self, key: jax.Array) -> GripperTask:
+        key_perm, key_x, key_y, key_goal = jax.random.split(key, 4)
+        columns = jax.random.permutation(key_perm, jnp.array(BOX_COLUMNS))[: self.n_boxes]
+        box_x = columns + jax.random.uniform(key_x, (self.n_boxes,), minval=-BOX_JITTER_X, maxval=BOX_JITTER_X)
+        box_y = jax.random.uniform(key_y, (self.n_boxes,), minval=BOX_Y[0], maxval=BOX_Y[1])
+        box_pos = jnp.stack([box_x, box_y, jnp.full((self.n_boxes,), BOX_HALF)], -1)
+        goal_idx = jax.random.randint(key_goal, (), 0, self.n_doors + self.n_boxes)
+        return GripperTask(box_pos=box_pos, goal_idx=goal_idx)
+
+    def init_data(self, key: jax.Array, task: GripperTask) -> mjx.Data:
+        data = mjx.make_data(self.mjx_model)
+        hand = jax.random.uniform(key, (3,), minval=jnp.array(START_LOW), maxval=jnp.array(START_HIGH))
+        qpos = data.qpos.at[:3].set(hand)
+        unit_quat = jnp.array([1.0, 0.0, 0.0, 0.0])
+        box_qpos = jnp.concatenate([task.box_pos, jnp.broadcast_to(unit_quat, (self.n_boxes, 4))], -1)
+        qpos = qpos.at[self._box_q[:, None] + jnp.arange(7)].set(box_qpos)
+        data = data.replace(qpos=qpos)
+        return mjx.forward(self.mjx_model, data)
+
+    # ---- observation, reward, success --------------------------------------------------------
+    def observe(self, data: mjx.Data, task: GripperTask) -> jax.Array:
+        pos = self.gripper_pos(data)
+        objects = jnp.concatenate([self.handle_pos(data), self.box_pos(data)])  # [n_doors + n_boxes, 3]
+        finger = jnp.stack([self.closure(data) / FINGER_TRAVEL, jnp.mean(data.qvel[self._fingers_v]) / MAX_SPEED])
+        return jnp.concatenate([
+            OBS_SCALE * pos,
+            data.qvel[:3] / MAX_SPEED,
+            finger,
+            OBS_SCALE * objects.ravel(),
+            OBS_SCALE * (objects - pos).ravel(),
+        ])
+
+    def _door_goal(self, task: GripperTask) -> jax.Array:
+        return jnp.clip(task.goal_idx, 0, max(self.n_doors - 1, 0))
+
+    def _box_goal(self, task: GripperTask) -> jax.Array:
+        return jnp.clip(task.goal_idx - self.n_doors, 0, max(self.n_boxes - 1, 0))
+
+    def _is_door_task(self, task: GripperTask) -> jax.Array:
+        return task.goal_idx < self.n_doors
+
+    def _select(self, task: GripperTask, door_value, box_value):
+        """Picks the door or the box version of a quantity for ``task`` (static when one is absent)."""
+        if self.n_boxes == 0:
+            return door_value()
+        if self.n_doors == 0:
+            return box_value()
+        return jnp.where(self._is_door_task(task), door_value(), box_value())
+
+    def handle_displacement(self, data: mjx.Data) -> jax.Array:
+        """[n_doors] distance of each handle from its closed position (m)."""
+        return jnp.linalg.norm(self.handle_pos(data) - self.handle_closed(), axis=-1)
+
+    def box_held(self, data: mjx.Data) -> jax.Array:
+        """[n_boxes] bool: in hand and off the table."""
+        return self.box_in_hand(data) & (self.box_pos(data)[:, 2] > BOX_HALF + 0.01)
+
+    def is_success(self, data: mjx.Data, task: GripperTask) -> jax.Array:
+        def door():
+            return self.handle_displacement(data)[self._door_goal(task)] >= DOOR_SUCCESS
+
+        def box():
+            j = self._box_goal(task)
+            close = jnp.linalg.norm(self.box_pos(data)[j] - self.box_goal(task)[j]) < PICK_RADIUS
+            return self.box_held(data)[j] & close
+
+        return self._select(task, door, box)
+
+    def reward(self, data: mjx.Data, action: jax.Array, task: GripperTask) -> jax.Array:
+        """Reach the goal object (minus the distance to it, m), plus task progress: the door's
+        opening as a fraction of the success threshold (capped at 1, weight 2), or for a box, minus
+        its distance to the goal location plus 0.5 while it is held."""
+        pos = self.gripper_pos(data)
+
+        def door():
+            i = self._door_goal(task)
+            reach = jnp.linalg.norm(self.handle_pos(data)[i] - pos)
+            progress = jnp.minimum(self.handle_displacement(data)[i] / DOOR_SUCCESS, 1.0)
+            return -reach + 2.0 * progress
+
+        def box():
+            j = self._box_goal(task)
+            box = self.box_pos(data)[j]
+            reach = jnp.linalg.norm(box - pos)
+            place = jnp.linalg.norm(box - self.box_goal(task)[j])
+            return -reach - place + 0.5 * self.box_held(data)[j]
+
+        return self._select(task, door, box)
+
+    # ---- scripted behaviour --------------------------------------------------------------------
+    def _door_expert(self, data: mjx.Data, i: jax.Array, aim_offset: jax.Array) -> jax.Array:
+        """Approach handle ``i`` from the front, close on it, pull it along its arc to 70 deg."""
+        pos = self.gripper_pos(data)
+        handle = self.handle_pos(data)[i]
+        aim = handle + aim_offset
+        err = aim - pos
+        holding = self.handle_in_hand(data)[i] & self.fingers_still(data)
+        near = jnp.linalg.norm(err) < NEAR
+        lined_up = (jnp.abs(err[0]) < LANE) & (jnp.abs(err[2]) < LANE) & (err[1] > -LANE)
+        in_lane = lined_up & (near | self.fingers_open(data))
+        approach = jnp.where(in_lane, aim, aim - jnp.array([0.0, PRE_GRASP, 0.0]))
+        radius = handle[:2] - self._door_frames[i, :2]
+        tangent = jnp.array([radius[1], -radius[0], 0.0]) / jnp.linalg.norm(radius)
+        opening = self.door_angles(data)[i] < DOOR_OPEN_ANGLE
+        pull = aim + jnp.where(opening, PULL_LEAD, 0.0) * tangent
+        target = jnp.where(holding, pull, approach)
+        grip = jnp.where(holding | near, 1.0, -1.0)
+        return _velocity_action(target, pos, grip, jnp.where(holding, CARRY_SPEED, MAX_SPEED))
+
+    def _box_expert(self, data: mjx.Data, task: GripperTask, j: jax.Array, aim_offset: jax.Array) -> jax.Array:
+        """Move above box ``j`` at a safe height, descend, close on it, lift it to its goal."""
+        pos = self.gripper_pos(data)
+        box = self.box_pos(data)[j]
+        grasp = box + aim_offset
+        err = grasp - pos
+        holding = self.box_in_hand(data)[j] & self.fingers_still(data)
+        near = jnp.linalg.norm(err) < NEAR
+        # Descend only with open fingers (or while closing at the grasp point): closed fingers
+        # would land on the box's top and pin it.
+        above = (jnp.linalg.norm(err[:2]) < LANE) & (near | self.fingers_open(data))
+        approach = jnp.where(above, grasp, grasp.at[2].set(jnp.maximum(grasp[2], SAFE_Z)))
+        # Carrying, steer the box (not the hand) onto the goal: the grasp point sits off its centre.
+        carry = pos + self.box_goal(task)[j] + aim_offset - box
+        target = jnp.where(holding, carry, approach)
+        grip = jnp.where(holding | near, 1.0, -1.0)
+        return _velocity_action(target, pos, grip, jnp.where(holding, CARRY_SPEED, MAX_SPEED))
+
+    def expert(self, state, task: GripperTask, aim_offset: jax.Array) -> jax.Array:
+        """The scripted expert's action [4]; ``aim_offset`` [3] shifts every point it aims at."""
+        data = state.pipeline_state
+        return self._select(
+            task,
+            lambda: self._door_expert(data, self._door_goal(task), aim_offset),
+            lambda: self._box_expert(data, task, self._box_goal(task), aim_offset),
+        )
+
+    def gesture(self, state, task: GripperTask, aim_offset: jax.Array) -> jax.Array:
+        """Points at the goal without doing the task [4]: hovers, fingers open, ``PRE_GRASP`` in
+        front of the goal door's handle, or ``GESTURE_ABOVE`` above the goal box's top face."""
+        data = state.pipeline_state
+        pos = self.gripper_pos(data)
+
+        def door():
+            return self.handle_pos(data)[self._door_goal(task)] - jnp.array([0.0, PRE_GRASP, 0.0])
+
+        def box():
+            return self.box_pos(data)[self._box_goal(task)] + jnp.array([0.0, 0.0, BOX_HALF + GESTURE_ABOVE])
+
+        return _velocity_action(self._select(task, door, box) + aim_offset, pos, jnp.array(-1.0))
+
+
+class Door(GripperFamily):
+    name = "door"
+    n_doors = N_DOORS
+    n_boxes = 0
+
+
+class Pick(GripperFamily):
+    name = "pick"
+    n_doors = 0
+    n_boxes = N_BOXES
+
+
+class Mixed(GripperFamily):
+    name = "mixed"
+    n_doors = N_DOORS
+    n_boxes = N_BOXES

@@ -20,9 +20,30 @@ def _reacher() -> TaskFamily:
     return Reacher()
 
 
+def _door() -> TaskFamily:
+    from tasks.gripper import Door
+
+    return Door()
+
+
+def _pick() -> TaskFamily:
+    from tasks.gripper import Pick
+
+    return Pick()
+
+
+def _mixed() -> TaskFamily:
+    from tasks.gripper import Mixed
+
+    return Mixed()
+
+
 # name -> (constructor, one-line description)
 FAMILIES: dict[str, tuple[Callable[[], TaskFamily], str]] = {
     "point_nav": (_point_nav, "point mass; reach the goal of two targets in a 40x40 cm box (50 steps)"),
+    "door": (_door, "gripper before 3 hinged doors; open the goal door's handle >= 20 cm (100 steps)"),
+    "pick": (_pick, "gripper and 3 boxes on a table; lift the goal box 10 cm, held, to within 2 cm (100 steps)"),
+    "mixed": (_mixed, "3 doors and 3 boxes in one scene; open the goal door or lift the goal box (100 steps)"),
     "reacher": (_reacher, "2-link planar arm; put the fingertip on the goal of two targets within reach (50 steps)"),
 }
 
