@@ -6,6 +6,7 @@ Episodes use the policy's mean action (the deterministic policy); episode ``e`` 
 
 from __future__ import annotations
 
+import functools
 import math
 
 import jax
@@ -64,33 +65,40 @@ def describe_adaptation(learner: Learner, inner_steps: int) -> str:
     return f"{inner_steps} meta-learned SGD steps on the task's demos"
 
 
-def episode_fn(learner: Learner, demo_set: DemoSet, episodes: int, inner_steps: int):
-    """``fn(params, seed_key, key) -> success [episodes]`` of the adapted, deterministic policy.
+def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int):
+    """``fn(params, seed_key, key, demo_set) -> success [episodes]`` of the adapted, deterministic policy.
 
     Episode e is of task e mod N with a start state from ``key``; ``seed_key`` (the run's seed)
-    initialises the from-scratch BC policies.
+    initialises the from-scratch BC policies.  The demos are an argument, not a constant, so one
+    compile serves every dataset of the same shapes (the sweeps).
     """
     fam = learner.family
-    idx = jnp.arange(episodes) % demo_set.n_tasks
+    idx = jnp.arange(episodes) % n_tasks
 
-    def one(params, i, key_roll, key_init):
+    def one(params, demo_set, i, key_roll, key_init):
         demos = jax.tree.map(lambda x: x[i], demo_set.demos)
         task = jax.tree.map(lambda x: x[i], demo_set.task)
         theta = adapted_theta(learner, params, demos, inner_steps, key_init)
         return rollout(fam, learner.policy_mean, theta, task, key_roll, 1, deterministic=True).success[0]
 
-    def run(params, seed_key, key):
+    def run(params, seed_key, key, demo_set):
         keys_roll = jax.random.split(key, episodes)
         keys_init = jax.random.split(seed_key, episodes)
-        return jax.vmap(one, (None, 0, 0, 0))(params, idx, keys_roll, keys_init)
+        return jax.vmap(one, (None, None, 0, 0, 0))(params, demo_set, idx, keys_roll, keys_init)
 
     return run
 
 
 def episode_successes(learner: Learner, params, demo_set: DemoSet, episodes: int, inner_steps: int, key):
     """Success ``[episodes]`` of one run's adapted policies (see :func:`episode_fn`)."""
-    fn = episode_fn(learner, demo_set, episodes, inner_steps)
-    return jax.jit(fn)(params, jax.random.PRNGKey(learner.cfg.seed), key)
+    fn = episode_fn(learner, demo_set.n_tasks, episodes, inner_steps)
+    return jax.jit(fn)(params, jax.random.PRNGKey(learner.cfg.seed), key, demo_set)
+
+
+@functools.cache
+def _seeds_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int, stacked: bool):
+    fn = episode_fn(learner, n_tasks, episodes, inner_steps)
+    return jax.jit(jax.vmap(fn, (0 if stacked else None, 0, None, None)))
 
 
 def summarise(successes) -> dict:
@@ -98,6 +106,14 @@ def summarise(successes) -> dict:
     k = int(successes.sum())
     lo, hi = wilson_interval(k, n)
     return {"episodes": n, "successes": k, "success_rate": k / n, "ci95": [round(lo, 4), round(hi, 4)]}
+
+
+@functools.cache
+def learner_for(cfg) -> Learner:
+    """One Learner per config, so repeated evaluations reuse their compiled functions."""
+    from tasks.registry import make
+
+    return Learner(cfg, make(cfg.data.family))
 
 
 def evaluate_run(run_dir, **kw) -> dict:
@@ -128,7 +144,7 @@ def evaluate_runs(run_dirs, fold=None, demos_path=None, episodes: int = 200, inn
     if episodes < 1:
         raise BadInput(f"--episodes {episodes}: must be at least 1")
     family = make(cfg.data.family)
-    learner = Learner(cfg, family)
+    learner = learner_for(cfg)
     inner_steps = cfg.inner_steps if inner_steps is None else inner_steps
     if not 0 <= inner_steps <= cfg.inner_steps and learner.method.meta_learned:
         raise BadInput(f"--inner-steps {inner_steps}: the run meta-learned rates for 0..{cfg.inner_steps} steps")
@@ -147,9 +163,9 @@ def evaluate_runs(run_dirs, fold=None, demos_path=None, episodes: int = 200, inn
     path = demos_path or dataset_path(cfg, family)
     meta = demos.read_metadata(path, family)
     demo_set = demos.load_fold(path, fold, family)
-    fn = jax.vmap(episode_fn(learner, demo_set, episodes, inner_steps), (0 if params is not None else None, 0, None))
+    fn = _seeds_fn(learner, demo_set.n_tasks, episodes, inner_steps, params is not None)
     seed_keys = jnp.stack([jax.random.PRNGKey(c.seed) for c in cfgs])
-    successes = jax.jit(fn)(params, seed_keys, jax.random.PRNGKey(seed))
+    successes = fn(params, seed_keys, jax.random.PRNGKey(seed), demo_set)
     return [
         {
             "task": family.name,
