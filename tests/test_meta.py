@@ -110,3 +110,15 @@ def test_train_step_vmaps_over_a_seed_axis(tiny_cfg):
         np.testing.assert_allclose(metrics["loss_last"][i], m["loss_last"], rtol=1e-4, atol=1e-6)
         for a, b in zip(jax.tree.leaves(one.params), jax.tree.leaves(both.params)):
             np.testing.assert_allclose(a, b[i], rtol=1e-4, atol=1e-6)
+
+
+def test_train_step_compiles_once(tiny_cfg):
+    """No retrace after the first iteration (a weak-typed leaf in the initial state once caused one)."""
+    family = make(tiny_cfg.data.family)
+    learner = Learner(tiny_cfg, family)
+    data = demos.generate(family, dataclasses.replace(tiny_cfg.data, n_tasks=8))
+    step = jax.jit(learner.make_train_step(data), donate_argnums=0)
+    state = learner.init_state(0)
+    for it in range(3):
+        state, _ = step(state, jax.random.fold_in(state.key, it))
+    assert step._cache_size() == 1
