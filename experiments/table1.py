@@ -12,6 +12,7 @@ whose goal lies in the left half of the plane (x < 0), evaluated on all held-out
 from __future__ import annotations
 
 import argparse
+import json
 
 from experiments.common import RESULTS, aggregate, device, evaluate_seeds, fmt_rate, train_method, with_method, write
 from leafjax.presets import get_preset
@@ -34,19 +35,32 @@ def main() -> None:
     p.add_argument("--methods", nargs="+", default=[m for _, m, _, _ in ROWS])
     p.add_argument("--iterations", type=int, default=None, help="override the presets' (smoke tests only)")
     args = p.parse_args()
-    payload = {"device": device(), "seeds": args.seeds, "episodes_per_seed": args.episodes, "rows": []}
+    payload = {"seeds": args.seeds, "episodes_per_seed": args.episodes, "rows": previous_rows(args)}
+    by_method = {m: (label, pn, re) for label, m, pn, re in ROWS}
     for family in args.families:
         base = get_preset(f"{family}-biased", iterations=args.iterations)
-        for label, method, paper_pn, paper_re in ROWS:
-            if method not in args.methods:
-                continue
+        for method in args.methods:
+            label, paper_pn, paper_re = by_method[method]
             dirs, wall = train_method(with_method(base, method), args.seeds, RESULTS / "runs" / "table1" / family / method)
             agg = aggregate(evaluate_seeds(dirs, args.episodes))
             paper = paper_pn if family == "point_nav" else paper_re
             payload["rows"].append({"family": family, "row": label, "method": method, "paper": paper,
-                                    "train_wall_s": round(wall, 1), "run_dirs": [str(d) for d in dirs], **agg})
+                                    "device": device(), "train_wall_s": round(wall, 1),
+                                    "run_dirs": [str(d) for d in dirs], **agg})
             print(f"{family} {method}: {fmt_rate(agg)} in {wall:.0f} s", flush=True)
             write_table(payload, args)  # after every row, so an interrupted run keeps what it measured
+
+
+def previous_rows(args) -> list[dict]:
+    """Rows of an earlier run with the same seeds and episodes that this run does not redo."""
+    path = RESULTS / "table1.json"
+    if not path.exists():
+        return []
+    old = json.loads(path.read_text())
+    if old.get("seeds") != args.seeds or old.get("episodes_per_seed") != args.episodes:
+        return []
+    redo = {(f, m) for f in args.families for m in args.methods}
+    return [r for r in old["rows"] if (r["family"], r["method"]) not in redo]
 
 
 def write_table(payload: dict, args) -> None:
@@ -55,14 +69,15 @@ def write_table(payload: dict, args) -> None:
         "",
         f"Success rate in %, mean over seeds {args.seeds}, {args.episodes} episodes per seed; "
         "[95% Wilson interval of the pooled episodes] (seeds: 95% t-interval over seeds). "
-        f"Trained on {payload['device']}; wall time is the training of all seeds together.",
+        "Wall time is the training of all seeds together (one vmapped run), on the device named.",
         "",
-        "| method | family | paper | ours | train wall (s) |",
-        "|---|---|---|---|---|",
+        "| method | family | paper | ours | train wall (s) | device |",
+        "|---|---|---|---|---|---|",
     ]
-    for r in payload["rows"]:
+    order = {m: i for i, (_, m, _, _) in enumerate(ROWS)}
+    for r in sorted(payload["rows"], key=lambda r: (r["family"] != "point_nav", order[r["method"]])):
         lines.append(f"| {r['row']} (`{r['method']}`) | {r['family']} | {r['paper']} | {fmt_rate(r)} | "
-                     f"{r['train_wall_s']} |")
+                     f"{r['train_wall_s']} | {r['device']} |")
     write("table1", payload, "\n".join(lines) + "\n", quiet=True)
 
 
