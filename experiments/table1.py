@@ -60,7 +60,7 @@ def previous_rows(args) -> list[dict]:
     if old.get("seeds") != args.seeds or old.get("episodes_per_seed") != args.episodes:
         return []
     redo = {(f, m) for f in args.families for m in args.methods}
-    return [r for r in old["rows"] if (r["family"], r["method"]) not in redo]
+    return [{"device": old.get("device", "?"), **r} for r in old["rows"] if (r["family"], r["method"]) not in redo]
 
 
 def write_table(payload: dict, args) -> None:

@@ -413,7 +413,7 @@ class GripperFamily(TaskFamily):
         handle = self.handle_pos(data)[i]
         aim = handle + aim_offset
         err = aim - pos
-        holding = self.handle_in_hand(data)[i] & self.fingers_still(data)
+        grasped = self.handle_in_hand(data)[i]
         near = jnp.linalg.norm(err) < NEAR
         lined_up = (jnp.abs(err[0]) < LANE) & (jnp.abs(err[2]) < LANE) & (err[1] > -LANE)
         in_lane = lined_up & (near | self.fingers_open(data))
@@ -422,9 +422,7 @@ class GripperFamily(TaskFamily):
         tangent = jnp.array([radius[1], -radius[0], 0.0]) / jnp.linalg.norm(radius)
         opening = self.door_angles(data)[i] < DOOR_OPEN_ANGLE
         pull = aim + jnp.where(opening, PULL_LEAD, 0.0) * tangent
-        target = jnp.where(holding, pull, approach)
-        grip = jnp.where(holding | near, 1.0, -1.0)
-        return _velocity_action(target, pos, grip, jnp.where(holding, CARRY_SPEED, MAX_SPEED))
+        return self._grasp_action(data, grasped, near, pull, approach)
 
     def _box_expert(self, data: mjx.Data, task: GripperTask, j: jax.Array, aim_offset: jax.Array) -> jax.Array:
         """Move above box ``j`` at a safe height, descend, close on it, lift it to its goal."""
@@ -432,7 +430,7 @@ class GripperFamily(TaskFamily):
         box = self.box_pos(data)[j]
         grasp = box + aim_offset
         err = grasp - pos
-        holding = self.box_in_hand(data)[j] & self.fingers_still(data)
+        grasped = self.box_in_hand(data)[j]
         near = jnp.linalg.norm(err) < NEAR
         # Descend only with open fingers (or while closing at the grasp point): closed fingers
         # would land on the box's top and pin it.
@@ -440,9 +438,16 @@ class GripperFamily(TaskFamily):
         approach = jnp.where(above, grasp, grasp.at[2].set(jnp.maximum(grasp[2], SAFE_Z)))
         # Carrying, steer the box (not the hand) onto the goal: the grasp point sits off its centre.
         carry = pos + self.box_goal(task)[j] + aim_offset - box
-        target = jnp.where(holding, carry, approach)
-        grip = jnp.where(holding | near, 1.0, -1.0)
-        return _velocity_action(target, pos, grip, jnp.where(holding, CARRY_SPEED, MAX_SPEED))
+        return self._grasp_action(data, grasped, near, carry, approach)
+
+    def _grasp_action(self, data, grasped, near, carry_target, approach_target) -> jax.Array:
+        """The experts' shared grasp logic [4]: close when near the grasp point or once grasped;
+        once grasped, wait for the fingers to settle, then carry (at most ``CARRY_SPEED``)."""
+        pos = self.gripper_pos(data)
+        settled = grasped & self.fingers_still(data)
+        target = jnp.where(settled, carry_target, jnp.where(grasped, pos, approach_target))
+        grip = jnp.where(grasped | near, 1.0, -1.0)
+        return _velocity_action(target, pos, grip, jnp.where(grasped, CARRY_SPEED, MAX_SPEED))
 
     def expert(self, state, task: GripperTask, aim_offset: jax.Array) -> jax.Array:
         """The scripted expert's action [4]; ``aim_offset`` [3] shifts every point it aims at."""
