@@ -1,0 +1,36 @@
+"""A run stopped and restarted from its checkpoint ends bit-identical to an uninterrupted one."""
+
+import dataclasses
+
+import jax
+import numpy as np
+import pytest
+
+from leafjax import checkpoint
+from leafjax.meta import Learner
+from leafjax.trainer import train
+from tasks import make
+
+
+def final_params(run_dir, cfg):
+    learner = Learner(cfg, make(cfg.data.family))
+    state, step = checkpoint.restore_latest(checkpoint.manager(run_dir, cfg.keep_checkpoints), learner.init_state(0))
+    return state, step
+
+
+@pytest.mark.slow
+def test_resume_is_bit_identical(tiny_cfg, tmp_path):
+    cfg = dataclasses.replace(tiny_cfg, iterations=4, checkpoint_every=1)
+    train(cfg, tmp_path / "straight", quiet=True)
+    train(dataclasses.replace(cfg, iterations=2), tmp_path / "stopped", quiet=True)
+    train(cfg, tmp_path / "stopped", quiet=True)  # the same command again: resumes at 2
+    a, step_a = final_params(tmp_path / "straight", cfg)
+    b, step_b = final_params(tmp_path / "stopped", cfg)
+    assert step_a == step_b == 4
+    diffs = [float(np.max(np.abs(np.asarray(x) - np.asarray(y)))) for x, y in
+             zip(jax.tree.leaves(a), jax.tree.leaves(b))]
+    assert max(diffs) == 0.0
+    rows_a = (tmp_path / "straight" / "metrics.csv").read_text().splitlines()
+    rows_b = (tmp_path / "stopped" / "metrics.csv").read_text().splitlines()
+    strip = lambda rows: [r.split(",", 2)[::2] for r in rows]  # drop the wall-time column
+    assert strip(rows_a) == strip(rows_b)
