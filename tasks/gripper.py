@@ -1,9 +1,11 @@
 """The 3D gripper families ``door``, ``pick`` and ``mixed``, over one generated MJX scene.
 
 Scene (``build_scene(n_doors, n_boxes)``): a table plane at z = 0; a two-finger gripper without an
-arm, moved by x/y/z velocity servos on slide joints, whose fingers hang below the hand and close
-along world x; ``n_doors`` doors in a row at the back (each a panel on a damped vertical hinge,
-with a vertical bar handle in front of it, free to spin about its own axis); ``n_boxes`` free boxes on the table in front of the doors.
+arm, moved by x/y/z velocity servos on slide joints, whose two capsule fingers point forward (+y)
+and close along world x; ``n_doors`` doors in a row at the back (each a panel on a damped vertical
+hinge, with a vertical bar handle in front of it that is free to spin about its own axis);
+``n_boxes`` free boxes on the table in front of the doors.  The gripper position is the grasp
+centre, midway between the fingers.
 
 Task (``GripperTask``): the boxes' start positions and ``goal_idx``:
 ``goal_idx < n_doors`` means "open door ``goal_idx``", otherwise "pick box ``goal_idx - n_doors``".
@@ -81,6 +83,9 @@ DOOR_SUCCESS = 0.20  # m of handle displacement
 N_BOXES = 3
 BOX_HALF = 0.02
 BOX_MASS = 0.1
+# Boxes start at their resting height: the soft box-table contact holds a box this far (measured in
+# MJX at these solver settings) into the table; starting higher would drop it at the first step.
+BOX_SINK = 0.0004
 BOX_COLUMNS = (-0.2, 0.0, 0.2)
 BOX_JITTER_X = 0.05
 BOX_Y = (-0.15, 0.05)
@@ -144,15 +149,22 @@ def build_scene(n_doors: int, n_boxes: int) -> str:
     finger = (f'type="capsule" size="{FINGER_RADIUS} {FINGER_HALF}" zaxis="0 1 0" mass="{FINGER_MASS}" '
               f'rgba="0.3 0.3 0.35 1"')
     # Why these options:
+    # - timestep 0.02 s, 2 substeps a control step: half the physics of 0.01 s x 4 for the same
+    #   0.04 s control step; MuJoCo softens contacts to a 2-step time constant, which leaves a box
+    #   0.4 mm into the table and a grasp that creeps < 1 mm/s; the experts succeed as at 0.01 s.
     # - iterations 4 / ls_iterations 8: MJX's Newton solver converges in a few iterations on these
     #   small problems; every extra iteration is paid on every substep of every env.
-    # - Euler with eulerdamp disabled: no damping factorisation per step; all gains are explicit
-    #   and stable at this step (kv dt / m = 0.5, grip w dt = 0.45, door b dt / I = 0.09).
-    # - pyramidal cone (condim 3, 4 rows a contact): cheaper than elliptic in MJX and holds the
-    #   grasp here; impratio 1 is then irrelevant.
+    # - Euler with eulerdamp disabled: no damping factorisation per step; every gain is explicit
+    #   and stable at this step (hand kv dt / m = 1.0, finger w dt = 0.63, door b dt / I = 0.17).
+    # - elliptic cone, impratio 10: a pyramidal cone (even at 50 iterations) let a lifted box creep
+    #   out of the fingers in about 2 s (MuJoCo, 0.01 s steps); elliptic with impratio 10 holds it (creep < 1 mm/s), and
+    #   costs 3 rows a contact instead of 4.
+    # - condim 3 everywhere: no torsional or rolling friction rows.
     # - every geom has contype = conaffinity = 0: only the <contact><pair>s below collide
-    #   (fingers-handles, fingers-boxes, boxes-table); the hand, door panels and boxes among
-    #   themselves never collide, which keeps the contact count static and small.
+    #   (fingers-handles, fingers-boxes, boxes-table); the hand, door panels, fingers-table and
+    #   boxes among themselves never collide, which keeps the contact count static and small
+    #   (door 6 contacts, pick 24, mixed 30).  Boxes start in separate columns, and the expert
+    #   lifts the goal box straight up, so box-box contacts are not needed.
     # - gravcomp on the hand and fingers: the servos then hold height without a steady-state sag.
     return f"""
 <mujoco model="gripper_{n_doors}doors_{n_boxes}boxes">
@@ -209,6 +221,7 @@ LANE = 0.01  # m: x/z alignment with the handle before moving in along y
 NEAR = 0.008  # m: close the fingers within this distance of the grasp point
 DOOR_OPEN_ANGLE = math.radians(70)  # the expert pulls to here: handle displacement 0.26 m
 PULL_LEAD = 0.04  # m: while pulling, aim this far ahead of the handle along its arc
+GRAVITY = 9.81
 CARRY_SPEED = 0.2  # m/s: at most this fast (per axis) with an object in hand, so it does not slip
 FINGERS_OPEN = 0.005  # m: closure below which the fingers count as open
 FINGERS_STILL = 0.02  # m/s: the grasp is settled (fingers still) before pulling or lifting
@@ -230,9 +243,10 @@ def _rot_open(v: jax.Array, angle: jax.Array) -> jax.Array:
     return jnp.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1], v[..., 2]], -1)
 
 
-def _velocity_action(target: jax.Array, pos: jax.Array, grip: jax.Array, max_speed=MAX_SPEED) -> jax.Array:
-    """P-control towards ``target`` at most ``max_speed`` per axis, and the grip command: [4]."""
-    vel = jnp.clip(EXPERT_GAIN * (target - pos), -max_speed, max_speed) / MAX_SPEED
+def _velocity_action(target, pos, grip, max_speed=MAX_SPEED, feedforward=0.0) -> jax.Array:
+    """P-control towards ``target`` at most ``max_speed`` per axis, plus a ``feedforward``
+    velocity [3], and the grip command: [4]."""
+    vel = (jnp.clip(EXPERT_GAIN * (target - pos), -max_speed, max_speed) + feedforward) / MAX_SPEED
     return jnp.concatenate([vel, grip[None]])
 
 
@@ -322,7 +336,7 @@ class GripperFamily(TaskFamily):
         columns = jax.random.permutation(key_perm, jnp.array(BOX_COLUMNS))[: self.n_boxes]
         box_x = columns + jax.random.uniform(key_x, (self.n_boxes,), minval=-BOX_JITTER_X, maxval=BOX_JITTER_X)
         box_y = jax.random.uniform(key_y, (self.n_boxes,), minval=BOX_Y[0], maxval=BOX_Y[1])
-        box_pos = jnp.stack([box_x, box_y, jnp.full((self.n_boxes,), BOX_HALF)], -1)
+        box_pos = jnp.stack([box_x, box_y, jnp.full((self.n_boxes,), BOX_HALF - BOX_SINK)], -1)
         goal_idx = jax.random.randint(key_goal, (), 0, self.n_doors + self.n_boxes)
         return GripperTask(box_pos=box_pos, goal_idx=goal_idx)
 
@@ -438,16 +452,19 @@ class GripperFamily(TaskFamily):
         approach = jnp.where(above, grasp, grasp.at[2].set(jnp.maximum(grasp[2], SAFE_Z)))
         # Carrying, steer the box (not the hand) onto the goal: the grasp point sits off its centre.
         carry = pos + self.box_goal(task)[j] + aim_offset - box
-        return self._grasp_action(data, grasped, near, carry, approach)
+        # The hand's velocity servo sags under the box's weight by weight / kv: command it away.
+        lift = jnp.array([0.0, 0.0, BOX_MASS * GRAVITY / HAND_KV])
+        return self._grasp_action(data, grasped, near, carry, approach, lift)
 
-    def _grasp_action(self, data, grasped, near, carry_target, approach_target) -> jax.Array:
+    def _grasp_action(self, data, grasped, near, carry_target, approach_target, carry_feedforward=0.0):
         """The experts' shared grasp logic [4]: close when near the grasp point or once grasped;
         once grasped, wait for the fingers to settle, then carry (at most ``CARRY_SPEED``)."""
         pos = self.gripper_pos(data)
         settled = grasped & self.fingers_still(data)
         target = jnp.where(settled, carry_target, jnp.where(grasped, pos, approach_target))
         grip = jnp.where(grasped | near, 1.0, -1.0)
-        return _velocity_action(target, pos, grip, jnp.where(grasped, CARRY_SPEED, MAX_SPEED))
+        feedforward = jnp.where(grasped, 1.0, 0.0) * jnp.asarray(carry_feedforward)
+        return _velocity_action(target, pos, grip, jnp.where(grasped, CARRY_SPEED, MAX_SPEED), feedforward)
 
     def expert(self, state, task: GripperTask, aim_offset: jax.Array) -> jax.Array:
         """The scripted expert's action [4]; ``aim_offset`` [3] shifts every point it aims at."""
