@@ -20,7 +20,7 @@ def run_sweep(name: str, preset: str, points: list[tuple[float, DataConfig]], xl
               leaf_method: str = "leaf-metric", iterations: int | None = None) -> dict:
     base = get_preset(preset, iterations=iterations)
     family = make(base.data.family)
-    runs = RESULTS / "runs" / name
+    runs = RESULTS / "runs" / preset  # shared by the sweeps of one preset: the second resumes, not retrains
     leaf_dirs, leaf_wall = train_method(with_method(base, leaf_method), seeds, runs / leaf_method)
     bc_dirs, _ = train_method(with_method(base, "bc-few"), seeds, runs / "bc-few")
     rows = []
