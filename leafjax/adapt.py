@@ -7,7 +7,8 @@ The inner gradient stays in the graph, so the meta-gradient is second order unle
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 import jax
 import jax.numpy as jnp

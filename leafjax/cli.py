@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Callable
+from collections.abc import Callable
 
 from leafjax.demos import DemoError
 from tasks.registry import UnknownName

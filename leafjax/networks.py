@@ -7,7 +7,7 @@ and the standard deviation is state independent.
 from __future__ import annotations
 
 import math
-from typing import Sequence
+from collections.abc import Sequence
 
 import flax.linen as nn
 import jax
