@@ -71,7 +71,6 @@ DOOR_RANGE = 1.75  # rad: opening limit (100 deg)
 HANDLE_RADIUS = 0.01
 HANDLE_HALF = 0.04
 HANDLE_OFFSET = (0.22, -0.06, 0.12)  # handle bar centre in the door frame (closed: world axes)
-HANDLE_ARM = math.hypot(HANDLE_OFFSET[0], HANDLE_OFFSET[1])
 # The bar spins freely about its own axis: a door turns under the grasp, and a bar fixed to it would
 # have to slide against both fingers in opposite directions, which cancels their friction and lets
 # the bar slip out of the grasp.  The armature keeps the tiny bar inertia well conditioned.
@@ -146,8 +145,9 @@ def build_scene(n_doors: int, n_boxes: int) -> str:
     # Fingers are capsules along y, crossing the vertical handle bars at right angles: the contact
     # normal is then along x wherever along the finger the bar sits (two round fingers squeezing a
     # parallel round bar would push it out of the grasp at the slightest offset).
-    finger = (f'type="capsule" size="{FINGER_RADIUS} {FINGER_HALF}" zaxis="0 1 0" mass="{FINGER_MASS}" '
-              f'rgba="0.3 0.3 0.35 1"')
+    finger = (
+        f'type="capsule" size="{FINGER_RADIUS} {FINGER_HALF}" zaxis="0 1 0" mass="{FINGER_MASS}" rgba="0.3 0.3 0.35 1"'
+    )
     # Why these options:
     # - timestep 0.02 s, 2 substeps a control step: half the physics of 0.01 s x 4 for the same
     #   0.04 s control step; MuJoCo softens contacts to a 2-step time constant, which leaves a box
@@ -192,7 +192,7 @@ def build_scene(n_doors: int, n_boxes: int) -> str:
         <joint name="finger_r" type="slide" axis="-1 0 0" range="0 {FINGER_TRAVEL}"/>
         <geom name="finger_r" {finger}/>
       </body>
-    </body>{''.join(doors)}{''.join(boxes)}
+    </body>{"".join(doors)}{"".join(boxes)}
   </worldbody>
   <tendon>
     <fixed name="grip"><joint joint="finger_l" coef="0.5"/><joint joint="finger_r" coef="0.5"/></fixed>
@@ -201,7 +201,7 @@ def build_scene(n_doors: int, n_boxes: int) -> str:
     <joint joint1="finger_l" joint2="finger_r"/>
   </equality>
   <contact>
-    {chr(10).join('    ' + p for p in pairs).strip()}
+    {chr(10).join("    " + p for p in pairs).strip()}
   </contact>
   <actuator>
     <general name="vx" joint="hand_x" ctrlrange="-1 1" gainprm="{kv * vmax}" biastype="affine" biasprm="0 0 {-kv}"/>
@@ -355,13 +355,15 @@ class GripperFamily(TaskFamily):
         pos = self.gripper_pos(data)
         objects = jnp.concatenate([self.handle_pos(data), self.box_pos(data)])  # [n_doors + n_boxes, 3]
         finger = jnp.stack([self.closure(data) / FINGER_TRAVEL, jnp.mean(data.qvel[self._fingers_v]) / MAX_SPEED])
-        return jnp.concatenate([
-            OBS_SCALE * pos,
-            data.qvel[:3] / MAX_SPEED,
-            finger,
-            OBS_SCALE * objects.ravel(),
-            OBS_SCALE * (objects - pos).ravel(),
-        ])
+        return jnp.concatenate(
+            [
+                OBS_SCALE * pos,
+                data.qvel[:3] / MAX_SPEED,
+                finger,
+                OBS_SCALE * objects.ravel(),
+                OBS_SCALE * (objects - pos).ravel(),
+            ]
+        )
 
     def _door_goal(self, task: GripperTask) -> jax.Array:
         return jnp.clip(task.goal_idx, 0, max(self.n_doors - 1, 0))

@@ -1,0 +1,228 @@
+"""The 3D gripper families: physics sanity, experts and gestures, and no goal leak.
+
+MJX contact scenes are slow on a CPU, and each compile of a 100-step rollout costs tens of
+seconds, so every family is rolled out once, in one jitted call (a module-scoped fixture), over a
+batch that mixes the expert, the gesture and scripted waypoint programs; the tests read from it.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from tasks import gripper as G
+from tasks.check import rollout_policy
+from tasks.registry import make
+
+T = G.HORIZON
+EXPERT, GESTURE, WAYPOINTS = 0, 1, 2
+N_EPISODES = {"door": 12, "pick": 12, "mixed": 12}  # expert (and as many gesture) episodes
+
+
+def _waypoint_action(family, state, target, grip):
+    pos = family.gripper_pos(state.pipeline_state)
+    vel = jnp.clip(G.EXPERT_GAIN * (target - pos) / G.MAX_SPEED, -1.0, 1.0)
+    return jnp.concatenate([vel, grip[None]])
+
+
+def _run(family, tasks, keys, modes, targets, grips):
+    """Episodes [B]: the expert, the gesture, or P-control through ``targets`` [B, T, 3] with
+    ``grips`` [B, T] (by ``modes`` [B])."""
+
+    def episode(task, key, mode, target, grip):
+        def policy(state, _):
+            t = state.info["t"]
+            zero = jnp.zeros(3)
+            action = jnp.where(mode == EXPERT, family.expert(state, task, zero), family.gesture(state, task, zero))
+            return jnp.where(mode == WAYPOINTS, _waypoint_action(family, state, target[t], grip[t]), action)
+
+        return rollout_policy(family, task, key, policy)
+
+    return jax.jit(jax.vmap(episode))(tasks, keys, modes, targets, grips)
+
+
+def _stack(tasks):
+    return jax.tree.map(lambda *x: jnp.stack(x), *tasks)
+
+
+def _hold(point, n=T):
+    return jnp.broadcast_to(jnp.asarray(point, jnp.float32), (n, 3))
+
+
+def _path(*segments):
+    """Concatenates (target [3] or [n, 3], grip, n_steps) segments into targets [T, 3], grips [T]."""
+    targets, grips = [], []
+    for target, grip, n in segments:
+        target = jnp.asarray(target, jnp.float32)
+        targets.append(jnp.broadcast_to(target, (n, 3)) if target.ndim == 1 else target)
+        grips.append(jnp.full((n,), grip, jnp.float32))
+    targets, grips = jnp.concatenate(targets), jnp.concatenate(grips)
+    assert targets.shape == (T, 3), targets.shape
+    return targets, grips
+
+
+def _ramp(start, end, n):
+    return jnp.linspace(jnp.asarray(start, jnp.float32), jnp.asarray(end, jnp.float32), n)
+
+
+def _scenarios(name, family, key):
+    """(label, task, mode, targets, grips) for the family's batch."""
+    n = N_EPISODES[name]
+    n_goals = family.n_doors + family.n_boxes
+    keys = jax.random.split(key, n)
+    base = [family.sample_task(k).replace(goal_idx=jnp.int32(i % n_goals)) for i, k in enumerate(keys)]
+    idle_t, idle_g = _hold((0.0, -0.25, 0.2)), jnp.full((T,), -1.0)
+    out = [(f"expert{i}", task, EXPERT, idle_t, idle_g) for i, task in enumerate(base)]
+    out += [(f"gesture{i}", task, GESTURE, idle_t, idle_g) for i, task in enumerate(base)]
+    task = base[0]
+    if name == "pick":
+        box = np.asarray(task.box_pos[0])
+        above, lifted = box + [0, 0, 0.07], box + [0, 0, 0.12]
+        for grip, label in ((1.0, "lift_closed"), (-1.0, "lift_open")):
+            out.append(
+                (
+                    label,
+                    task,
+                    WAYPOINTS,
+                    *_path(
+                        (above, -1.0, 25),
+                        (box, -1.0, 20),
+                        (box, grip, 10),
+                        (_ramp(box, lifted, 25), grip, 25),
+                        (lifted, grip, 20),
+                    ),
+                )
+            )
+        out.append(("rest", task, WAYPOINTS, idle_t, idle_g))
+    if name == "door":
+        # Pull door 1's handle along its arc to 0.6 rad (a handle displacement of 13 cm).
+        handle = np.asarray(family.handle_closed()[1])
+        arc = np.asarray(G._rot_open(jnp.broadcast_to(jnp.array(G.HANDLE_OFFSET), (30, 3)), jnp.linspace(0, 0.6, 30)))
+        arc = arc + handle - np.array(G.HANDLE_OFFSET)
+        front = handle - [0, G.PRE_GRASP, 0]
+        for grip, label in ((1.0, "pull_closed"), (-1.0, "pull_open")):
+            out.append(
+                (
+                    label,
+                    task,
+                    WAYPOINTS,
+                    *_path(
+                        (front, -1.0, 25), (handle, -1.0, 20), (handle, grip, 10), (arc, grip, 30), (arc[-1], grip, 15)
+                    ),
+                )
+            )
+    if name == "mixed":
+        # The same waypoint program (grab box 0 and lift it, then go to a handle) under every goal.
+        box = np.asarray(task.box_pos[0])
+        handle = np.asarray(family.handle_closed()[2])
+        program = _path(
+            (box + [0, 0, 0.07], -1.0, 20),
+            (box, -1.0, 15),
+            (box, 1.0, 10),
+            (box + [0, 0, 0.1], 1.0, 15),
+            (handle - [0, 0.05, 0], -1.0, 40),
+        )
+        for g in range(n_goals):
+            out.append((f"leak{g}", task.replace(goal_idx=jnp.int32(g)), WAYPOINTS, *program))
+    return out
+
+
+@functools.cache
+def _results(name):
+    family = make(name)
+    scen = _scenarios(name, family, jax.random.PRNGKey(7))
+    labels = [s[0] for s in scen]
+    tasks = _stack([s[1] for s in scen])
+    modes = jnp.array([s[2] for s in scen])
+    targets = jnp.stack([s[3] for s in scen])
+    grips = jnp.stack([s[4] for s in scen])
+    # One reset key for every episode, so that the no-leak episodes start identically.
+    keys = jnp.broadcast_to(jax.random.PRNGKey(3), (len(scen), 2))
+    rollout = _run(family, tasks, keys, modes, targets, grips)
+    rollout = jax.tree.map(np.asarray, rollout)
+    return family, labels, tasks, rollout
+
+
+def _episodes(labels, prefix):
+    return np.array([i for i, label in enumerate(labels) if label.startswith(prefix)])
+
+
+def _obs_slices(family):
+    """Slices of the observation: gripper pos, object positions [n_objects, 3] (in metres)."""
+    n_obj = family.n_doors + family.n_boxes
+
+    def split(obs):
+        pos = obs[..., 0:3] / G.OBS_SCALE
+        objects = obs[..., 8 : 8 + 3 * n_obj].reshape(obs.shape[:-1] + (n_obj, 3)) / G.OBS_SCALE
+        return pos, objects
+
+    return split
+
+
+@pytest.mark.parametrize("name,size", [("door", 26), ("pick", 26), ("mixed", 44)])
+def test_family_compiles_and_steps(name, size):
+    family, labels, _, rollout = _results(name)
+    assert family.observation_size == size
+    assert family.action_size == 4
+    assert rollout.obs.shape == (len(labels), T, size)
+    assert np.isfinite(rollout.obs).all() and np.isfinite(rollout.reward).all()
+
+
+@pytest.mark.parametrize("name", ["door", "pick", "mixed"])
+def test_expert_succeeds_and_gesture_does_not(name):
+    _, labels, _, rollout = _results(name)
+    expert = rollout.success[_episodes(labels, "expert"), -1]
+    gesture = rollout.success[_episodes(labels, "gesture")]
+    assert expert.mean() >= 0.9, expert
+    assert not gesture.any(), "a gesture achieved the task"
+
+
+def test_box_resting_on_table_stays_put():
+    family, labels, _, rollout = _results("pick")
+    _, objects = _obs_slices(family)(rollout.obs[_episodes(labels, "rest")[0]])
+    drift = np.abs(objects - objects[0]).max()
+    assert drift < 5e-4, drift
+
+
+def test_closed_gripper_carries_box_and_open_one_does_not():
+    family, labels, tasks, rollout = _results("pick")
+    split = _obs_slices(family)
+    for label, should_lift in (("lift_closed", True), ("lift_open", False)):
+        e = labels.index(label)
+        pos, objects = split(rollout.obs[e])
+        start = np.asarray(tasks.box_pos[e, 0])
+        lift = objects[-1, 0, 2] - start[2]
+        if should_lift:
+            assert lift > 0.08, lift
+            assert np.linalg.norm(objects[-1, 0] - pos[-1]) < 0.015
+        else:
+            assert abs(lift) < 0.01, lift
+
+
+def test_pulled_handle_opens_its_door_only():
+    family, labels, _, rollout = _results("door")
+    split = _obs_slices(family)
+    closed = np.asarray(family.handle_closed())
+    for label, should_open in (("pull_closed", True), ("pull_open", False)):
+        _, handles = split(rollout.obs[labels.index(label)])
+        moved = np.linalg.norm(handles[-1] - closed, axis=-1)
+        if should_open:
+            assert moved[1] > 0.10, moved
+            assert moved[0] < 1e-3 and moved[2] < 1e-3, moved
+        else:
+            assert moved.max() < 0.01, moved
+
+
+def test_observation_does_not_reveal_goal():
+    family, labels, _, rollout = _results("mixed")
+    leak = _episodes(labels, "leak")
+    assert len(leak) == family.n_doors + family.n_boxes
+    obs = rollout.obs[leak]
+    np.testing.assert_array_equal(obs, np.broadcast_to(obs[0], obs.shape))
+    # The program did move things, so the check is not vacuous; the rewards differ per goal.
+    assert np.abs(obs[0, -1] - obs[0, 0]).max() > 0.1
+    assert np.ptp(rollout.reward[leak, -1]) > 0
