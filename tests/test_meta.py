@@ -33,7 +33,8 @@ def setup(tiny_cfg):
     roll = lambda th, t, k: rollout(family, learner.policy_mean, th, t, k, 3)
     traj = jax.vmap(roll)(thetas, task, jax.random.split(jax.random.PRNGKey(1), 2))
     adv = jax.vmap(learner.advantages)(traj)
-    batch = MetaBatch(demos=dem, obs=traj.obs, actions=traj.actions, logp_old=traj.logp, advantages=adv)
+    batch = MetaBatch(demos=dem, obs=traj.obs, actions=traj.actions, logp_old=traj.logp, advantages=adv,
+                      perfect=jax.tree.map(lambda x: x[idx], data.perfect))
     return cfg, family, learner, params, batch
 
 
