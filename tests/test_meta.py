@@ -123,3 +123,14 @@ def test_train_step_compiles_once(tiny_cfg):
     for it in range(3):
         state, _ = step(state, jax.random.fold_in(state.key, it))
     assert step._cache_size() == 1
+
+
+def test_meta_imitation_gradient_reaches_the_linear_loss(setup):
+    """DAML's outer BC objective on the held-out perfect demo trains theta, alpha and phi."""
+    cfg, family, _, _, batch = setup
+    learner = Learner(dataclasses.replace(cfg, method="meta-imitation"), family)
+    params = learner.init_params(jax.random.PRNGKey(2))
+    loss, _ = learner.outer_loss(params, batch)
+    g = meta_grad(learner, params, batch)
+    n = norms({"theta": g.theta, "alpha": g.alpha, "phi": g.phi})
+    assert np.isfinite(float(loss)) and all(v > 1e-8 for v in n.values()), n
