@@ -24,7 +24,7 @@ from brax.envs.base import State
 from flax import struct
 
 from tasks.base import Task, TaskFamily
-from tasks.registry import FAMILIES, UnknownName, check_name, make
+from tasks.registry import FAMILIES, family_arg, make
 
 NOISE_STD = 0.1  # action noise of the noisy expert
 NOISY_OFFSET = 0.01  # m: aim offset of the noisy expert (random direction, once per episode)
@@ -110,15 +110,10 @@ def success_rate(family: TaskFamily, behaviour, key: jax.Array, episodes: int) -
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("family", help=f"one of: {', '.join(FAMILIES)}")
+    parser.add_argument("family", type=family_arg, help=f"one of: {', '.join(FAMILIES)}")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
-    try:
-        check_name("task family", args.family, FAMILIES)
-    except UnknownName as e:
-        print(e, file=sys.stderr)
-        return 2
     if args.episodes < 1:
         print(f"--episodes must be >= 1, got {args.episodes}", file=sys.stderr)
         return 2

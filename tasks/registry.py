@@ -62,3 +62,14 @@ def make(name: str) -> TaskFamily:
     """The (cached, immutable) family called ``name``."""
     check_name("task family", name, FAMILIES)
     return FAMILIES[name][0]()
+
+
+def family_arg(name: str) -> str:
+    """An argparse ``type`` for a family name: a bad one exits 2 listing the valid names."""
+    import argparse
+
+    try:
+        check_name("task family", name, FAMILIES)
+    except UnknownName as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return name

@@ -21,7 +21,7 @@ import numpy as np
 from mujoco import mjx
 
 from tasks.base import Task, TaskFamily
-from tasks.registry import FAMILIES, UnknownName, check_name, make
+from tasks.registry import FAMILIES, family_arg, make
 
 GOAL_RGB = (0.85, 0.15, 0.15)
 OTHER_RGB = (0.55, 0.55, 0.55)
@@ -87,16 +87,11 @@ def main(argv=None) -> int:
         argv = sys.argv[1:] if argv is None else list(argv)
         os.execvpe(sys.executable, [sys.executable, "-m", "tasks.render", *argv], {**os.environ, "MUJOCO_GL": "egl"})
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("family")
+    parser.add_argument("family", type=family_arg, help=f"one of: {', '.join(FAMILIES)}")
     parser.add_argument("--out", type=Path, default=None, help="default docs/img/FAMILY.png")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--steps", type=int, nargs="+", default=[0], help="expert steps before each panel")
     args = parser.parse_args(argv)
-    try:
-        check_name("task family", args.family, FAMILIES)
-    except UnknownName as e:
-        print(e, file=sys.stderr)
-        return 2
     family = make(args.family)
     key_task, key_reset = jax.random.split(jax.random.PRNGKey(args.seed))
     image = render_task(family, family.sample_task(key_task), key_reset, steps=args.steps)
