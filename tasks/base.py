@@ -40,6 +40,25 @@ def velocity_servo(joint: str, gain: float, max_speed: float) -> str:
             f'biastype="affine" biasprm="0 0 {-gain}"/>')
 
 
+def planar_scene(model: str, robot: str, marker_geom: str, marker_z: float, servos: list[str]) -> str:
+    """MJCF of a 2D family: contact-free, 0.02 s implicitfast steps, a floor, the ``robot`` body
+    XML, two target markers (goal colour first; placed per task at reset) and its servos."""
+    markers = "\n".join(mocap_marker(f"target{i}", f"{x} 0 {marker_z}", marker_geom, rgba)
+                         for i, (x, rgba) in enumerate(((0.1, "0.8 0.2 0.2 0.6"), (-0.1, "0.5 0.5 0.5 0.6"))))
+    return f"""
+<mujoco model="{model}">
+  <option timestep="0.02" integrator="implicitfast"><flag contact="disable"/></option>
+  <worldbody>
+    <light pos="0 0 1.5"/>
+    <geom name="floor" type="plane" size="0.3 0.3 0.01" rgba="0.9 0.9 0.9 1"/>
+    {robot}
+    {markers}
+  </worldbody>
+  <actuator>{"".join(servos)}</actuator>
+</mujoco>
+"""
+
+
 def mocap_marker(name: str, pos: str, geom: str, rgba: str) -> str:
     """MJCF for a collision-free mocap body that shows a target in renders."""
     return (f'<body name="{name}" mocap="true" pos="{pos}"><geom {geom} rgba="{rgba}" contype="0" '

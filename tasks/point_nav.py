@@ -15,7 +15,7 @@ import jax.numpy as jnp
 import mujoco
 from mujoco import mjx
 
-from tasks.base import TargetsTask, TaskFamily, mocap_marker, velocity_servo
+from tasks.base import TargetsTask, TaskFamily, planar_scene, velocity_servo
 
 HALF_WIDTH = 0.2  # m: targets and start positions are uniform in [-0.2, 0.2]^2
 MAX_SPEED = 0.3  # m/s at |action| = 1
@@ -27,28 +27,19 @@ N_TARGETS = 2
 # Velocity servo: force = k * (MAX_SPEED * ctrl - qvel), so the mass settles at MAX_SPEED * ctrl
 # with a time constant of mass / k = 0.05 s.  No contacts are needed.  The targets are mocap
 # bodies placed at reset so that renders show them.
-_XML = f"""
-<mujoco model="point_nav">
-  <option timestep="0.02" integrator="implicitfast">
-    <flag contact="disable"/>
-  </option>
-  <worldbody>
-    <light pos="0 0 1.5"/>
-    <geom name="floor" type="plane" size="0.3 0.3 0.01" rgba="0.9 0.9 0.9 1"/>
+_XML = planar_scene(
+    "point_nav",
+    """
     <body name="point" pos="0 0 0.01">
       <joint name="x" type="slide" axis="1 0 0"/>
       <joint name="y" type="slide" axis="0 1 0"/>
       <geom type="sphere" size="0.01" mass="0.1" rgba="0.2 0.4 0.9 1"/>
     </body>
-    {mocap_marker("target0", "0.1 0 0.005", 'type="sphere" size="0.02"', "0.8 0.2 0.2 0.6")}
-    {mocap_marker("target1", "-0.1 0 0.005", 'type="sphere" size="0.02"', "0.5 0.5 0.5 0.6")}
-  </worldbody>
-  <actuator>
-    {velocity_servo("x", 2.0, MAX_SPEED)}
-    {velocity_servo("y", 2.0, MAX_SPEED)}
-  </actuator>
-</mujoco>
-"""
+""",
+    'type="sphere" size="0.02"',
+    0.005,
+    [velocity_servo("x", 2.0, MAX_SPEED), velocity_servo("y", 2.0, MAX_SPEED)],
+)
 
 
 PointNavTask = TargetsTask  # targets [2, 2]

@@ -22,7 +22,7 @@ import jax.numpy as jnp
 import mujoco
 from mujoco import mjx
 
-from tasks.base import TargetsTask, TaskFamily, mocap_marker, velocity_servo
+from tasks.base import TargetsTask, TaskFamily, planar_scene, velocity_servo
 
 LINK_LENGTH = 0.12  # m, both links
 REACH = 2 * LINK_LENGTH
@@ -40,14 +40,9 @@ N_TARGETS = 2
 # implicitfast integrates the servos' velocity feedback implicitly, so the 0.02 s step is stable.
 # The arm lies in the horizontal plane, so gravity exerts no torque about its hinges.  No contacts
 # are needed.  The targets are mocap bodies placed at reset so that renders show them.
-_XML = f"""
-<mujoco model="reacher">
-  <option timestep="0.02" integrator="implicitfast">
-    <flag contact="disable"/>
-  </option>
-  <worldbody>
-    <light pos="0 0 1.5"/>
-    <geom name="floor" type="plane" size="0.3 0.3 0.01" rgba="0.9 0.9 0.9 1"/>
+_XML = planar_scene(
+    "reacher",
+    f"""
     <body name="link1" pos="0 0 0.01">
       <joint name="shoulder" type="hinge" axis="0 0 1"/>
       <geom type="capsule" fromto="0 0 0 {LINK_LENGTH} 0 0" size="0.01" mass="0.05" rgba="0.2 0.4 0.9 1"/>
@@ -57,15 +52,11 @@ _XML = f"""
         <site name="fingertip" pos="{LINK_LENGTH} 0 0" size="0.012" rgba="0.1 0.1 0.1 1"/>
       </body>
     </body>
-    {mocap_marker("target0", "0.1 0 0.01", 'type="box" size="0.015 0.015 0.015"', "0.8 0.2 0.2 0.6")}
-    {mocap_marker("target1", "-0.1 0 0.01", 'type="box" size="0.015 0.015 0.015"', "0.5 0.5 0.5 0.6")}
-  </worldbody>
-  <actuator>
-    {velocity_servo("shoulder", SERVO_GAIN, MAX_JOINT_SPEED)}
-    {velocity_servo("elbow", SERVO_GAIN, MAX_JOINT_SPEED)}
-  </actuator>
-</mujoco>
-"""
+""",
+    'type="box" size="0.015 0.015 0.015"',
+    0.01,
+    [velocity_servo("shoulder", SERVO_GAIN, MAX_JOINT_SPEED), velocity_servo("elbow", SERVO_GAIN, MAX_JOINT_SPEED)],
+)
 
 
 ReacherTask = TargetsTask  # targets [2, 2]
