@@ -126,36 +126,54 @@ class Learner:
         adv, _ = ppo.gae(traj.rewards, values, cfg.gamma, cfg.gae_lambda)
         return ppo.normalise(adv)
 
-    def make_train_step(self, train_set: DemoSet):
-        """``train_step(state, key) -> (state, metrics)``, closing over the training demos."""
-        cfg, fam = self.cfg, self.family
-        n_train = train_set.n_tasks
-        if cfg.tasks_per_batch > n_train:
-            raise ValueError(f"tasks_per_batch={cfg.tasks_per_batch} exceeds the {n_train} training tasks")
+    def sample_tasks(self, train_set: DemoSet, key: jax.Array):
+        """``tasks_per_batch`` distinct training tasks: (tasks, demos, perfect demos), leading axis B."""
+        idx = jax.random.choice(key, train_set.n_tasks, (self.cfg.tasks_per_batch,), replace=False)
+        return jax.tree.map(lambda x: x[idx], (train_set.task, train_set.demos, train_set.perfect))
+
+    def adapt_tasks(self, params: MetaParams, demos: Demos):
+        """theta' of every task: policy parameters with a leading axis B."""
+        return jax.vmap(self.adapt, (None, 0, None))(params, demos, self.cfg.inner_steps)
+
+    def rollout_tasks(self, thetas, tasks, key: jax.Array) -> Trajectory:
+        """``envs_per_task`` episodes of each task's adapted policy: ``[B, T, E, ...]``."""
+        cfg = self.cfg
+        roll = lambda theta, task, k: rollout(self.family, self.policy_mean, theta, task, k, cfg.envs_per_task)
+        return jax.vmap(roll)(thetas, tasks, jax.random.split(key, cfg.tasks_per_batch))
+
+    def meta_batch(self, demos: Demos, perfect: Demos, traj: Trajectory) -> MetaBatch:
+        """The rollouts with their per-task GAE advantages, ready for the meta-updates."""
+        return MetaBatch(demos=demos, obs=traj.obs, actions=traj.actions, logp_old=traj.logp,
+                         advantages=jax.vmap(self.advantages)(traj), perfect=perfect)
+
+    def meta_updates(self, params: MetaParams, opt_state, batch: MetaBatch):
+        """``n_meta`` AdamW steps on the outer loss (each re-adapts): ((params, opt_state), per-step
+        (loss, aux, grad_norm) with a leading axis n_meta)."""
+
+        def update(carry, _):
+            params, opt_state = carry
+            (loss, aux), grads = jax.value_and_grad(self.outer_loss, has_aux=True)(params, batch)
+            updates, opt_state = self.optimizer.update(grads, opt_state, params)
+            return (optax.apply_updates(params, updates), opt_state), (loss, aux, optax.tree.norm(grads))
+
+        return jax.lax.scan(update, (params, opt_state), None, length=self.cfg.n_meta)
+
+    def make_train_step(self, train_set: DemoSet, shard=lambda tree: tree):
+        """``train_step(state, key) -> (state, metrics)``, closing over the training demos.
+
+        ``shard(tree)`` places per-task arrays (leading axis B), e.g. a sharding constraint
+        along the task axis (:mod:`leafjax.sharding`); by default they stay where jit puts them.
+        """
+        cfg = self.cfg
+        if cfg.tasks_per_batch > train_set.n_tasks:
+            raise ValueError(f"tasks_per_batch={cfg.tasks_per_batch} exceeds the {train_set.n_tasks} training tasks")
 
         def train_step(state: TrainState, key: jax.Array):
             key_tasks, key_roll = jax.random.split(key)
-            idx = jax.random.choice(key_tasks, n_train, (cfg.tasks_per_batch,), replace=False)
-            tasks = jax.tree.map(lambda x: x[idx], train_set.task)
-            demos = jax.tree.map(lambda x: x[idx], train_set.demos)
-            thetas = jax.vmap(self.adapt, (None, 0, None))(state.params, demos, cfg.inner_steps)
-            roll = lambda theta, task, k: rollout(fam, self.policy_mean, theta, task, k, cfg.envs_per_task)
-            traj = jax.vmap(roll)(thetas, tasks, jax.random.split(key_roll, cfg.tasks_per_batch))
-            batch = MetaBatch(
-                demos=demos, obs=traj.obs, actions=traj.actions, logp_old=traj.logp,
-                advantages=jax.vmap(self.advantages)(traj),
-                perfect=jax.tree.map(lambda x: x[idx], train_set.perfect),
-            )
-
-            def update(carry, _):
-                params, opt_state = carry
-                (loss, aux), grads = jax.value_and_grad(self.outer_loss, has_aux=True)(params, batch)
-                updates, opt_state = self.optimizer.update(grads, opt_state, params)
-                return (optax.apply_updates(params, updates), opt_state), (loss, aux, optax.tree.norm(grads))
-
-            (params, opt_state), (loss, aux, grad_norm) = jax.lax.scan(
-                update, (state.params, state.opt_state), None, length=cfg.n_meta
-            )
+            tasks, demos, perfect = shard(self.sample_tasks(train_set, key_tasks))
+            traj = shard(self.rollout_tasks(self.adapt_tasks(state.params, demos), tasks, key_roll))
+            batch = shard(self.meta_batch(demos, perfect, traj))
+            (params, opt_state), (loss, aux, grad_norm) = self.meta_updates(state.params, state.opt_state, batch)
             alphas = jnp.concatenate([a.ravel() for a in jax.tree.leaves(params.alpha)])
             metrics = {
                 "train_success": traj.success.mean(),
