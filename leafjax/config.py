@@ -75,6 +75,8 @@ class Config:
     # outer loop (PPO on the adapted policy)
     tasks_per_batch: int = 20
     """tasks per meta-batch"""
+    shard_tasks: bool = True
+    """split the task batch over the devices when there are several (tasks_per_batch must divide by their count)"""
     envs_per_task: int = 40
     """parallel episodes of each task's adapted policy per iteration"""
     n_meta: int = 100

@@ -16,7 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm import tqdm
 
-from leafjax import checkpoint, demos
+from leafjax import checkpoint, demos, sharding
 from leafjax.config import Config
 from leafjax.demos import N_FOLDS, DemoError
 from leafjax.meta import Learner, select_region
@@ -77,6 +77,13 @@ def unstack(tree, n: int):
     return [jax.tree.map(lambda x, i=i: x[i], tree) for i in range(n)]
 
 
+def jit_train_step(learner: Learner, train_set: demos.DemoSet, mesh=None):
+    """The seed-vmapped train step, jitted with its state donated; with a mesh, the task batch is
+    sharded over it and the state and metrics are replicated (:mod:`leafjax.sharding`)."""
+    step = learner.make_train_step(train_set, shard=sharding.task_constraint(mesh))
+    return jax.jit(jax.vmap(step), donate_argnums=0, **sharding.jit_kwargs(mesh))
+
+
 def restore_seeds(learner: Learner, cfgs: list[Config], mgrs):
     """Each seed's state at the newest step that every seed has (fresh states if none)."""
     fresh = [learner.init_state(c.seed) for c in cfgs]
@@ -117,8 +124,9 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
                 checkpoint.save(mgr, s)
         return [{} for _ in seeds]
     logs = [MetricsLog(d / "metrics.csv", start) for d in run_dirs]
-    train_step = jax.jit(jax.vmap(learner.make_train_step(train_set)), donate_argnums=0)
-    state = stack(states)
+    mesh = sharding.mesh_for(cfg)
+    train_step = jit_train_step(learner, train_set, mesh)
+    state = sharding.replicate(stack(states), mesh)
     t0 = time.perf_counter() - logs[0].wall_time
     metrics = [{} for _ in seeds]
     bar = tqdm(range(start, cfg.iterations), initial=start, total=cfg.iterations, disable=quiet,

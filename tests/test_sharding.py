@@ -1,0 +1,53 @@
+"""The task batch sharded over 4 CPU devices trains like one device, and compiles its step once.
+
+jax reads XLA_FLAGS when it starts, so the 4-device run is a fresh process (tests/sharded_run.py).
+"""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+HERE = Path(__file__).parent
+
+# One AdamW step moves a parameter by up to meta_lr = 0.01.  Sharding changes only the order of
+# the cross-task sums (the first gradient agrees to ~1e-7); Adam's sign-like early steps then
+# amplify that to ~5e-5 after 2 iterations.  A wrong reduction (e.g. a device's own tasks only)
+# differs by a whole step, ~1e-2.
+ATOL = 1e-4
+
+
+@pytest.fixture(scope="module")
+def sharded(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("sharded")
+    env = {**os.environ, "JAX_PLATFORMS": "cpu",
+           "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false --xla_force_host_platform_device_count=4",
+           "PYTHONPATH": os.pathsep.join([str(HERE.parent), os.environ.get("PYTHONPATH", "")])}
+    proc = subprocess.run([sys.executable, str(HERE / "sharded_run.py"), str(tmp / "data"), str(tmp / "runs")],
+                          env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def test_sharded_matches_one_device(sharded):
+    assert sharded["devices"] == 4 and sharded["split_spec"] == "P('tasks',)"
+    assert sharded["sharded"]["step"] == sharded["one_device"]["step"] == 2
+    rows = sharded["first_row"]
+    for k, v in rows["one_device"].items():
+        np.testing.assert_allclose(rows["sharded"][k], v, rtol=1e-5, atol=1e-7, err_msg=k)
+    assert all(d < ATOL for d in sharded["max_abs_diff"].values()), sharded["max_abs_diff"]
+
+
+def test_trainer_loop_compiles_its_step_once(sharded):
+    """No retrace after the first iteration, sharded and on one device, through trainer.train."""
+    for run in ("sharded", "one_device"):
+        assert (sharded[run]["traces"], sharded[run]["compiles"]) == (1, 1), sharded[run]
+
+
+def test_indivisible_task_batch_is_a_clear_error(sharded):
+    assert "tasks_per_batch=6 cannot be split over 4 devices" in sharded["indivisible"]
+    assert "--no-shard-tasks" in sharded["indivisible"]
