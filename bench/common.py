@@ -1,7 +1,9 @@
-"""Timing helpers shared by the benchmarks: warm up, then the median of repeats."""
+"""Helpers shared by the benchmarks: configs from presets, timing, tables and JSON results."""
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import datetime
 import json
 import statistics
@@ -10,16 +12,25 @@ from pathlib import Path
 
 import jax
 
+RESULTS = Path(__file__).parent / "results"
+
 
 def median_seconds(fn, *args, repeats: int = 5) -> float:
     """Median wall time of ``fn(*args)`` after one warm-up call (compile excluded)."""
-    jax.block_until_ready(fn(*args))
+    return timed(fn, *args, repeats=repeats)[1]
+
+
+def timed(fn, *args, repeats: int = 5):
+    """(seconds of the first call, compile included; median seconds of ``repeats`` later calls; the output)."""
+    start = time.perf_counter()
+    out = jax.block_until_ready(fn(*args))
+    first = time.perf_counter() - start
     times = []
     for _ in range(repeats):
         t = time.perf_counter()
         jax.block_until_ready(fn(*args))
         times.append(time.perf_counter() - t)
-    return statistics.median(times)
+    return first, statistics.median(times), out
 
 
 def device_name() -> str:
@@ -27,9 +38,96 @@ def device_name() -> str:
     return f"{d.platform}:{d.device_kind}"
 
 
-def write_json(name: str, payload: dict) -> Path:
-    out = Path(__file__).parent / "results" / f"{name}.json"
+def write_json(name: str, payload: dict, path: Path | None = None) -> Path:
+    out = path or RESULTS / f"{name}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
-    payload = {"device": device_name(), "date": datetime.date.today().isoformat(), "jax": jax.__version__, **payload}
-    out.write_text(json.dumps(payload, indent=2))
+    payload = {"device": device_name(), "n_devices": jax.device_count(), "date": datetime.date.today().isoformat(),
+               "jax": jax.__version__, **payload}
+    out.write_text(json.dumps(payload, indent=2) + "\n")
     return out
+
+
+class Results:
+    """A benchmark's rows, rewritten to its JSON file after every row so a killed run keeps them."""
+
+    def __init__(self, name: str, path: Path | None = None, **meta):
+        self.name, self.path, self.meta, self.rows = name, path, meta, []
+
+    def add(self, row: dict) -> None:
+        self.rows.append(row)
+        self.write(complete=False)
+
+    def write(self, complete: bool = True) -> Path:
+        return write_json(self.name, {**self.meta, "complete": complete, "rows": self.rows}, self.path)
+
+
+def print_table(rows: list[dict], columns: list[tuple[str, str, str]]) -> None:
+    """One line per row; ``columns`` are (key, header, format spec); a missing value prints '-'."""
+    widths = [max(len(h), 10) for _, h, _ in columns]
+    print("  ".join(h.rjust(w) for (_, h, _), w in zip(columns, widths)))
+    for r in rows:
+        cells = [format(r[k], f) if r.get(k) is not None else "-" for k, _, f in columns]
+        print("  ".join(c.rjust(w) for c, w in zip(cells, widths)), flush=True)
+
+
+def add_config_args(p: argparse.ArgumentParser, default_preset: str = "point_nav-biased") -> None:
+    """--preset and the sizes a benchmark may override (tasks, envs, n_meta)."""
+    p.add_argument("--preset", default=default_preset, help="the config to time (`tiny` for a CPU smoke run)")
+    p.add_argument("--tasks", type=int, help="tasks per meta-batch (default: the preset's)")
+    p.add_argument("--envs", type=int, help="envs per task (default: the preset's)")
+    p.add_argument("--n-meta", type=int, help="meta-updates per rollout batch (default: the preset's)")
+    p.add_argument("--out", type=Path, help="JSON path (default bench/results/<name>.json)")
+
+
+def config_from(args):
+    """The preset with the overrides given on the command line."""
+    from leafjax.presets import get_preset
+
+    cfg = get_preset(args.preset)
+    overrides = {"tasks_per_batch": args.tasks, "envs_per_task": args.envs, "n_meta": args.n_meta}
+    return dataclasses.replace(cfg, **{k: v for k, v in overrides.items() if v is not None})
+
+
+def env_steps(cfg, family) -> int:
+    """Env steps one meta-iteration rolls out: tasks x envs x horizon."""
+    return cfg.tasks_per_batch * cfg.envs_per_task * family.horizon
+
+
+def demo_set(cfg, n_tasks: int):
+    """``n_tasks`` tasks of ``cfg``'s dataset, generated in memory (not the 5-fold files)."""
+    from leafjax import demos
+    from tasks.registry import make
+
+    return demos.generate(make(cfg.data.family), dataclasses.replace(cfg.data, n_tasks=n_tasks))
+
+
+def time_train_step(learner, train_set, mesh=None, repeats: int = 5) -> dict:
+    """The trainer's own jitted step (seed-vmapped, one seed, donated state; sharded over ``mesh``):
+    ``compile_s`` (first call, compile included) and the median ``step_s`` of ``repeats`` more."""
+    from leafjax import sharding
+    from leafjax.trainer import jit_train_step, stack
+
+    step = jit_train_step(learner, train_set, mesh)
+    state = sharding.replicate(stack([learner.init_state(0)]), mesh)
+    keys = [jax.vmap(jax.random.fold_in, (0, None))(state.key, i) for i in range(repeats + 1)]
+    times = []
+    for k in keys:
+        t = time.perf_counter()
+        state, metrics = step(state, k)
+        jax.block_until_ready((state, metrics))
+        times.append(time.perf_counter() - t)
+    return {"compile_s": times[0], "step_s": statistics.median(times[1:])}
+
+
+class Budget:
+    """A wall-clock allowance: rows still to start are skipped once it is spent."""
+
+    def __init__(self, seconds: float):
+        self.seconds, self.start = seconds, time.perf_counter()
+
+    @property
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+    def spent(self) -> bool:
+        return self.elapsed > self.seconds

@@ -174,7 +174,6 @@ class Learner:
             traj = shard(self.rollout_tasks(self.adapt_tasks(state.params, demos), tasks, key_roll))
             batch = shard(self.meta_batch(demos, perfect, traj))
             (params, opt_state), (loss, aux, grad_norm) = self.meta_updates(state.params, state.opt_state, batch)
-            alphas = jnp.concatenate([a.ravel() for a in jax.tree.leaves(params.alpha)])
             metrics = {
                 "train_success": traj.success.mean(),
                 "train_return": traj.rewards.sum(1).mean(),
@@ -184,8 +183,7 @@ class Learner:
                 "clip_frac": aux["clip_frac"][-1],
                 "entropy": aux["entropy"][-1],
                 "grad_norm": grad_norm.mean(),
-                "alpha_mean": alphas.mean(),
-                "alpha_abs_max": jnp.abs(alphas).max(),
+                **alpha_stats(params.alpha),
             }
             new_state = state.replace(params=params, opt_state=opt_state, step=state.step + 1)
             return new_state, metrics
@@ -219,6 +217,14 @@ class Learner:
             return state.replace(params=state.params.replace(theta=theta), step=jnp.asarray(1, jnp.int32))
 
         return fit
+
+
+def alpha_stats(alpha) -> dict:
+    """Mean and largest |alpha| over every inner rate; zeros without inner steps (plain PPO)."""
+    alphas = jnp.concatenate([a.ravel() for a in jax.tree.leaves(alpha)])
+    if alphas.size == 0:
+        return {"alpha_mean": jnp.zeros(()), "alpha_abs_max": jnp.zeros(())}
+    return {"alpha_mean": alphas.mean(), "alpha_abs_max": jnp.abs(alphas).max()}
 
 
 def select_region(demo_set: DemoSet, region: str) -> DemoSet:
