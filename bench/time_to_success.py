@@ -1,0 +1,141 @@
+"""Wall time until held-out success first reaches a target (0.95), compile and dataset included.
+
+    python -m bench.time_to_success --preset point_nav-biased [--target 0.95] [--eval-every 10]
+                                    [--episodes 200] [--max-seconds 210] [--data-dir DIR]
+
+Trains the preset as ``train.py`` does (the trainer's jitted step, sharded when there are
+several devices; no checkpoints) and every ``--eval-every`` iterations evaluates the current
+parameters in-process on the held-out fold (``leafjax.evaluate``: adapt on each task's demos,
+roll the mean action out, ``--episodes`` episodes, the same episodes each time).  The clock
+starts when the script's work starts (imports excluded) and includes generating the dataset
+(into a fresh temporary folder unless ``--data-dir`` names one that already holds it: the
+output says which), every compile, the training and the evaluations; ``time_to_target_s``
+is read when the first evaluation at or above the target finishes, and
+``..._excluding_eval_s`` subtracts the time spent evaluating.  The run stops there, at the
+preset's iterations, or when ``--max-seconds`` have passed.  An unknown preset is reported and
+skipped (exit 0).  Writes ``bench/results/time_to_success_<preset>.json`` after every evaluation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import tempfile
+import time
+from pathlib import Path
+
+import jax
+
+from bench.common import Results, device_name
+from leafjax import demos, evaluate, sharding
+from leafjax.demos import dataset_name
+from leafjax.meta import Learner
+from leafjax.presets import PRESETS, get_preset
+from leafjax.trainer import dataset_path, jit_train_step, stack, training_set
+from tasks.registry import make
+
+
+class Clock:
+    """Seconds since the start, with the time spent evaluating kept apart."""
+
+    def __init__(self):
+        self.start, self.eval_s = time.perf_counter(), 0.0
+
+    @property
+    def wall(self) -> float:
+        return time.perf_counter() - self.start
+
+
+def prepare_data(cfg, family) -> dict:
+    """Generates (or finds) the dataset; how long it took and which it was."""
+    t = time.perf_counter()
+    generated = not (Path(cfg.data_dir) / dataset_name(cfg.data) / "metadata.json").exists()
+    path = dataset_path(cfg, family)
+    return {"path": path, "dataset_generated": generated, "dataset_s": time.perf_counter() - t}
+
+
+def heldout_success_fn(learner: Learner, heldout, episodes: int):
+    """``success(params) -> rate`` on the held-out fold, the same episodes every call."""
+    fn = jax.jit(evaluate.episode_fn(learner, heldout.n_tasks, episodes, learner.cfg.inner_steps))
+    seed_key, key = jax.random.PRNGKey(learner.cfg.seed), jax.random.PRNGKey(1)
+    return lambda params: float(fn(params, seed_key, key, heldout).mean())
+
+
+def train_until(cfg, args, clock: Clock, results: Results) -> dict:
+    family = make(cfg.data.family)
+    learner = Learner(cfg, family)
+    data = prepare_data(cfg, family)
+    print(f"dataset {'generated' if data['dataset_generated'] else 'found'} in {data['dataset_s']:.1f} s",
+          flush=True)
+    train_set = training_set(learner, cfg)
+    success = heldout_success_fn(learner, demos.load_fold(data["path"], cfg.heldout_fold, family), args.episodes)
+    mesh = sharding.mesh_for(cfg)
+    step = jit_train_step(learner, train_set, mesh)
+    state = sharding.replicate(stack([learner.init_state(cfg.seed)]), mesh)
+    summary = {"dataset_generated": data["dataset_generated"], "dataset_s": data["dataset_s"], "reached": False,
+               "stopped_by": "iterations"}
+    for it in range(cfg.iterations):
+        state, metrics = step(state, jax.vmap(jax.random.fold_in, (0, None))(state.key, it))
+        train_success = float(metrics["train_success"][0])
+        if it == 0:
+            summary["first_step_s"] = clock.wall - data["dataset_s"]  # loading + compile + one step
+        if (it + 1) % args.eval_every == 0 or it + 1 == cfg.iterations:
+            t = time.perf_counter()
+            rate = success(jax.tree.map(lambda x: x[0], state.params))
+            clock.eval_s += time.perf_counter() - t
+            row = {"iteration": it + 1, "wall_s": clock.wall, "wall_excluding_eval_s": clock.wall - clock.eval_s,
+                   "train_success": train_success, "heldout_success": rate}
+            results.add(row)
+            print(f"  it {it + 1:5d}  {row['wall_s']:7.1f} s  train {train_success:.2f}  held-out {rate:.3f}",
+                  flush=True)
+            if rate >= args.target:
+                summary.update(reached=True, stopped_by="target", iterations_to_target=it + 1,
+                               time_to_target_s=row["wall_s"], time_to_target_excluding_eval_s=row["wall_excluding_eval_s"])
+                break
+        if clock.wall > args.max_seconds:
+            summary["stopped_by"] = f"--max-seconds {args.max_seconds:.0f}"
+            break
+    summary.update(iterations_run=it + 1, wall_s=clock.wall, eval_s=clock.eval_s)
+    return summary
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--preset", default="point_nav-biased")
+    p.add_argument("--target", type=float, default=0.95, help="held-out success rate to reach")
+    p.add_argument("--eval-every", type=int, default=10, help="iterations between held-out evaluations")
+    p.add_argument("--episodes", type=int, default=200, help="held-out episodes per evaluation")
+    p.add_argument("--max-seconds", type=float, default=210.0, help="stop training after this much wall time")
+    p.add_argument("--iterations", type=int, help="at most this many iterations (default: the preset's)")
+    p.add_argument("--data-dir", help="dataset folder (default: a fresh temporary one, so generation is timed)")
+    p.add_argument("--out", type=Path, help="JSON path (default bench/results/time_to_success_<preset>.json)")
+    args = p.parse_args(argv)
+    clock = Clock()
+    name = f"time_to_success_{args.preset}"
+    if args.preset not in PRESETS:
+        print(f"SKIPPED: preset {args.preset!r} does not exist (yet); known: {', '.join(PRESETS)}")
+        print("wrote", Results(name, args.out, preset=args.preset, status="preset missing").write())
+        return 0
+    with tempfile.TemporaryDirectory() as tmp:
+        cfg = dataclasses.replace(get_preset(args.preset, args.iterations), data_dir=args.data_dir or tmp)
+        results = Results(name, args.out, preset=args.preset, target=args.target, episodes=args.episodes,
+                          eval_every=args.eval_every, config=dataclasses.asdict(cfg))
+        print(f"device {device_name()} x {jax.device_count()}; {args.preset} ({cfg.method}, {cfg.iterations} "
+              f"iterations at most, {args.max_seconds:.0f} s cap); held-out fold {cfg.heldout_fold}", flush=True)
+        summary = train_until(cfg, args, clock, results)
+    results.meta["summary"] = summary
+    if summary["reached"]:
+        print(f"held-out success >= {args.target} after {summary['iterations_to_target']} iterations: "
+              f"{summary['time_to_target_s']:.1f} s wall (dataset {'generation' if summary['dataset_generated'] else 'loading'} "
+              f"{summary['dataset_s']:.1f} s, compiles and evaluations included; "
+              f"{summary['time_to_target_excluding_eval_s']:.1f} s without the evaluations)")
+    else:
+        print(f"held-out success {args.target} NOT reached in {summary['iterations_run']} iterations, "
+              f"{summary['wall_s']:.1f} s (stopped by {summary['stopped_by']})")
+    print(f"first step (compile + one step) {summary['first_step_s']:.1f} s; evaluations {summary['eval_s']:.1f} s")
+    print("wrote", results.write())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
