@@ -78,10 +78,22 @@ def unstack(tree, n: int):
 
 
 def jit_train_step(learner: Learner, train_set: demos.DemoSet, mesh=None):
-    """The seed-vmapped train step, jitted with its state donated; with a mesh, the task batch is
-    sharded over it and the state and metrics are replicated (:mod:`leafjax.sharding`)."""
-    step = learner.make_train_step(train_set, shard=sharding.task_constraint(mesh))
-    return jax.jit(jax.vmap(step), donate_argnums=0, **sharding.jit_kwargs(mesh))
+    """``step(state, keys) -> (state, metrics)``: the seed-vmapped train step, jitted with its state
+    donated; with a mesh, the task batch is sharded over it and everything else is replicated
+    (:mod:`leafjax.sharding`).
+
+    The training demos are an argument of the jitted function, not a closed-over constant, which
+    jit would embed in the program (18.7 MB of HLO for point_nav's 800 training tasks; ~7 s of
+    a ~34 s compile on 2 CPU cores).
+    """
+    shard = sharding.task_constraint(mesh)
+
+    def train_step(state, keys, data):
+        return jax.vmap(learner.make_train_step(data, shard))(state, keys)
+
+    jitted = jax.jit(train_step, donate_argnums=0, **sharding.jit_kwargs(mesh))
+    train_set = sharding.replicate(train_set, mesh)  # placed once, not copied at every call
+    return lambda state, keys: jitted(state, keys, train_set)
 
 
 def restore_seeds(learner: Learner, cfgs: list[Config], mgrs):
