@@ -105,11 +105,11 @@ def time_train_step(learner, train_set, mesh=None, repeats: int = 5) -> dict:
     """The trainer's own jitted step (seed-vmapped, one seed, donated state; sharded over ``mesh``):
     ``compile_s`` (first call, compile included) and the median ``step_s`` of ``repeats`` more."""
     from leafjax import sharding
-    from leafjax.trainer import jit_train_step, stack
+    from leafjax.trainer import fold_in_seeds, jit_train_step, stack
 
     step = jit_train_step(learner, train_set, mesh)
     state = sharding.replicate(stack([learner.init_state(0)]), mesh)
-    keys = [jax.vmap(jax.random.fold_in, (0, None))(state.key, i) for i in range(repeats + 1)]
+    keys = [fold_in_seeds(state.key, i) for i in range(repeats + 1)]
     times = []
     for k in keys:
         t = time.perf_counter()

@@ -31,7 +31,7 @@ from leafjax import demos, evaluate, sharding
 from leafjax.demos import dataset_name
 from leafjax.meta import Learner
 from leafjax.presets import PRESETS, get_preset
-from leafjax.trainer import dataset_path, jit_train_step, stack, training_set
+from leafjax.trainer import dataset_path, fold_in_seeds, jit_train_step, stack, training_set
 from tasks.registry import make
 
 
@@ -75,7 +75,7 @@ def train_until(cfg, args, clock: Clock, results: Results) -> dict:
     summary = {"dataset_generated": data["dataset_generated"], "dataset_s": data["dataset_s"], "reached": False,
                "stopped_by": "iterations"}
     for it in range(cfg.iterations):
-        state, metrics = step(state, jax.vmap(jax.random.fold_in, (0, None))(state.key, it))
+        state, metrics = step(state, fold_in_seeds(state.key, it))
         train_success = float(metrics["train_success"][0])
         if it == 0:
             summary["first_step_s"] = clock.wall - data["dataset_s"]  # loading + compile + one step

@@ -34,10 +34,12 @@ def manager(run_dir, keep: int) -> ocp.CheckpointManager:
     return ocp.CheckpointManager(Path(run_dir).absolute() / "checkpoints", options=options)
 
 
-def save(mgr: ocp.CheckpointManager, state) -> None:
-    """Saves ``state`` under its step and waits until it is on disk."""
+def save(mgr: ocp.CheckpointManager, state, wait: bool = True) -> None:
+    """Saves ``state`` under its step; waits until it is on disk unless ``wait`` is off (then orbax
+    writes it in the background: ``mgr.wait_until_finished()`` or ``mgr.close()`` ends that)."""
     mgr.save(int(state.step), args=ocp.args.StandardSave(state))
-    mgr.wait_until_finished()
+    if wait:
+        mgr.wait_until_finished()
 
 
 def restore_latest(mgr: ocp.CheckpointManager, target, max_step: int | None = None):

@@ -77,6 +77,13 @@ def unstack(tree, n: int):
     return [jax.tree.map(lambda x, i=i: x[i], tree) for i in range(n)]
 
 
+@jax.jit
+def fold_in_seeds(keys: jax.Array, i) -> jax.Array:
+    """Iteration ``i``'s key of every seed, ``[S] -> [S]``; jitted, as eager vmap(fold_in) costs ~1 ms
+    of Python per iteration (0.01 ms jitted, 2-core CPU)."""
+    return jax.vmap(jax.random.fold_in, (0, None))(keys, i)
+
+
 def jit_train_step(learner: Learner, train_set: demos.DemoSet, mesh=None):
     """``step(state, keys) -> (state, metrics)``: the seed-vmapped train step, jitted with its state
     donated; with a mesh, the task batch is sharded over it and everything else is replicated
@@ -144,8 +151,7 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
     bar = tqdm(range(start, cfg.iterations), initial=start, total=cfg.iterations, disable=quiet,
                desc=f"{cfg.method} {cfg.data.family}-{cfg.data.flaw}", unit="it")
     for it in bar:
-        keys = jax.vmap(jax.random.fold_in, (0, None))(state.key, it)
-        state, batch_metrics = train_step(state, keys)
+        state, batch_metrics = train_step(state, fold_in_seeds(state.key, it))
         host = jax.device_get(batch_metrics)
         metrics = [{k: float(v[i]) for k, v in host.items()} for i in range(len(seeds))]
         wall = time.perf_counter() - t0
@@ -156,10 +162,12 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
         if bad:
             for log in logs:
                 log.flush()
+            for mgr in mgrs:
+                mgr.wait_until_finished()
             raise FloatingPointError(f"non-finite {', '.join(bad)} at iteration {it + 1}; last checkpoint kept")
         if (it + 1) % cfg.checkpoint_every == 0 or it + 1 == cfg.iterations:
             for mgr, s in zip(mgrs, unstack(state, len(seeds))):
-                checkpoint.save(mgr, s)
+                checkpoint.save(mgr, s, wait=False)  # written while training goes on; close() waits
             for log in logs:
                 log.flush()
     for log in logs:
