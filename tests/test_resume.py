@@ -5,6 +5,7 @@ import dataclasses
 import jax
 import numpy as np
 import pytest
+from compile_log import CompileLog
 
 from leafjax import checkpoint
 from leafjax.meta import Learner
@@ -23,7 +24,9 @@ def test_resume_is_bit_identical(tiny_cfg, tmp_path):
     cfg = dataclasses.replace(tiny_cfg, iterations=4, checkpoint_every=1)
     train(cfg, tmp_path / "straight", quiet=True)
     train(dataclasses.replace(cfg, iterations=2), tmp_path / "stopped", quiet=True)
-    train(cfg, tmp_path / "stopped", quiet=True)  # the same command again: resumes at 2
+    with CompileLog("train_step") as log:
+        train(cfg, tmp_path / "stopped", quiet=True)  # the same command again: resumes at 2
+    assert (log.traces, log.compiles) == (1, 1)  # the restored state does not retrace the step
     a, step_a = final_params(tmp_path / "straight", cfg)
     b, step_b = final_params(tmp_path / "stopped", cfg)
     assert step_a == step_b == 4
