@@ -1,0 +1,56 @@
+"""The benchmarks' bookkeeping: fits, efficiencies, tables, partial JSON, a missing preset.
+
+The timed runs themselves need minutes of CPU even at the tiny preset, so they are run by hand
+(`python -m bench.meta_split --preset tiny --repeats 2`, see bench/RESULTS.md), not here.
+"""
+
+import json
+
+import pytest
+
+from bench import multi_gpu, scaling, time_to_success
+from bench.common import Results, print_table
+
+
+def test_n_meta_fit_recovers_a_line():
+    rows = [{"n_meta": n, "step_ms": 3.0 + 0.5 * n} for n in (1, 5, 20)] + [{"n_meta": 50, "skipped": "budget"}]
+    fit = scaling.fit_per_update(rows)
+    assert fit == pytest.approx({"fixed_ms": 3.0, "per_update_ms": 0.5})
+    assert scaling.fit_per_update(rows[:1]) is None
+
+
+def test_cost_per_task_is_relative_to_the_first_row():
+    rows = [{"ms_per_task": 2.0}, {"ms_per_task": 1.0}, {"skipped": "budget"}]
+    scaling.relative_cost_per_task(rows)
+    assert [r.get("rel_cost_per_task") for r in rows] == [1.0, 0.5, None]
+
+
+@pytest.mark.parametrize("mode, step_ms, tasks, efficiency", [
+    ("weak", [10.0, 12.5], [16, 32], [1.0, 0.8]),  # twice the tasks in 1.25x the time
+    ("strong", [10.0, 6.25], [32, 32], [1.0, 0.8]),  # 1.6x faster on 2 devices
+])
+def test_scaling_efficiency(mode, step_ms, tasks, efficiency):
+    rows = [{"devices": d, "step_ms": t, "env_steps_per_s": n / t} for d, t, n in zip((1, 2), step_ms, tasks)]
+    multi_gpu.add_efficiency(rows, mode)
+    assert [r["efficiency"] for r in rows] == pytest.approx(efficiency)
+    assert multi_gpu.skip_reason(64, 32).startswith("only")
+    assert multi_gpu.batch_for(mode, 2, 16, 32) == tasks[1]
+
+
+def test_results_are_written_after_every_row(tmp_path, capsys):
+    out = tmp_path / "r.json"
+    results = Results("x", out, preset="tiny")
+    results.add({"a": 1.0})
+    assert json.loads(out.read_text())["complete"] is False
+    results.write()
+    payload = json.loads(out.read_text())
+    assert payload["complete"] and payload["rows"] == [{"a": 1.0}] and payload["preset"] == "tiny"
+    print_table([{"a": 1.0}, {}], [("a", "a", ".1f")])
+    assert capsys.readouterr().out.split() == ["a", "1.0", "-"]
+
+
+def test_time_to_success_skips_a_missing_preset(tmp_path, capsys):
+    out = tmp_path / "t.json"
+    assert time_to_success.main(["--preset", "no-such-preset", "--out", str(out)]) == 0
+    assert "SKIPPED" in capsys.readouterr().out
+    assert json.loads(out.read_text())["status"] == "preset missing"
