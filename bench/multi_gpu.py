@@ -70,7 +70,7 @@ def main(argv=None):
     p.add_argument("--tasks-per-device", type=int, default=32, help="weak scaling: tasks on each device")
     p.add_argument("--devices", type=int, nargs="+", help="device counts (default 1, 2, 4, ... up to all)")
     p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--budget-s", type=float, default=200.0, help="start no new row after this many seconds")
+    p.add_argument("--budget-s", type=float, default=170.0, help="start no new row after this many seconds")
     args = p.parse_args(argv)
     budget = Budget(args.budget_s)
     cfg = config_from(args)

@@ -69,7 +69,7 @@ def main(argv=None):
     p.add_argument("--task-values", type=int, nargs="+", default=[16, 32, 64, 128, 256])
     p.add_argument("--n-meta-values", type=int, nargs="+", default=[1, 5, 20, 50])
     p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--budget-s", type=float, default=200.0, help="start no new row after this many seconds")
+    p.add_argument("--budget-s", type=float, default=170.0, help="start no new row after this many seconds")
     args = p.parse_args(argv)
     budget = Budget(args.budget_s)
     cfg = config_from(args)
