@@ -1,85 +1,27 @@
 """Table 1: success from demos biased by 10 cm, point_nav and reacher, every method, >= 3 seeds.
 
-``python -m experiments.table1 [--seeds 0 1 2] [--episodes 200] [--families point_nav reacher]``
-trains each method from its family's ``*-biased`` preset (seeds as a vmapped axis), evaluates each
-seed on the held-out fold and writes ``results/table1.md`` and ``results/table1.json``.  Run dirs
-go under ``results/runs/table1/`` (so ``eval.py`` can re-check any of them).
+``python -m experiments.table1 [--seeds 0 1 2] [--episodes 200] [--families point_nav reacher]
+[--rows bc-few ...]`` trains each method from its family's ``*-biased`` preset, evaluates each
+seed on the held-out fold and writes ``results/table1.md`` and ``results/table1.json``.
 
 meta-imitation-masked is the paper's "half of the state space" variant: meta-trained only on tasks
 whose goal lies in the left half of the plane (x < 0), evaluated on all held-out tasks.
 """
 
-from __future__ import annotations
+from experiments.table import Row, Table, main
 
-import argparse
-import json
-
-from experiments.common import RESULTS, aggregate, device, evaluate_seeds, fmt_rate, train_method, with_method, write
-from leafjax.presets import get_preset
-
-# (row label, method, paper's point_nav %, paper's reacher %)
-ROWS = [
-    ("learning from scratch (few-shot)", "bc-few", 0, 0),
-    ("learning from scratch (many)", "bc-many", 0, 0),
-    ("meta-imitation", "meta-imitation", 100, 90),
-    ("meta-imitation (masked-states)", "meta-imitation-masked", 100, 60),
-    ("LeaF (ours)", "leaf-metric", 100, 90),
-]
-
-
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    p.add_argument("--episodes", type=int, default=200)
-    p.add_argument("--families", nargs="+", default=["point_nav", "reacher"])
-    p.add_argument("--methods", nargs="+", default=[m for _, m, _, _ in ROWS])
-    p.add_argument("--iterations", type=int, default=None, help="override the presets' (smoke tests only)")
-    args = p.parse_args()
-    payload = {"seeds": args.seeds, "episodes_per_seed": args.episodes, "rows": previous_rows(args)}
-    by_method = {m: (label, pn, re) for label, m, pn, re in ROWS}
-    for family in args.families:
-        base = get_preset(f"{family}-biased", iterations=args.iterations)
-        for method in args.methods:
-            label, paper_pn, paper_re = by_method[method]
-            dirs, wall = train_method(with_method(base, method), args.seeds, RESULTS / "runs" / "table1" / family / method)
-            agg = aggregate(evaluate_seeds(dirs, args.episodes))
-            paper = paper_pn if family == "point_nav" else paper_re
-            payload["rows"].append({"family": family, "row": label, "method": method, "paper": paper,
-                                    "device": device(), "train_wall_s": round(wall, 1),
-                                    "run_dirs": [str(d) for d in dirs], **agg})
-            print(f"{family} {method}: {fmt_rate(agg)} in {wall:.0f} s", flush=True)
-            write_table(payload, args)  # after every row, so an interrupted run keeps what it measured
-
-
-def previous_rows(args) -> list[dict]:
-    """Rows of an earlier run with the same seeds and episodes that this run does not redo."""
-    path = RESULTS / "table1.json"
-    if not path.exists():
-        return []
-    old = json.loads(path.read_text())
-    if old.get("seeds") != args.seeds or old.get("episodes_per_seed") != args.episodes:
-        return []
-    redo = {(f, m) for f in args.families for m in args.methods}
-    return [{"device": old.get("device", "?"), **r} for r in old["rows"] if (r["family"], r["method"]) not in redo]
-
-
-def write_table(payload: dict, args) -> None:
-    lines = [
-        "# Table 1: demos biased by 10 cm (held-out fold)",
-        "",
-        f"Success rate in %, mean over seeds {args.seeds}, {args.episodes} episodes per seed; "
-        "[95% Wilson interval of the pooled episodes] (seeds: 95% t-interval over seeds). "
-        "Wall time is the training of all seeds together (one vmapped run), on the device named.",
-        "",
-        "| method | family | paper | ours | train wall (s) | device |",
-        "|---|---|---|---|---|---|",
-    ]
-    order = {m: i for i, (_, m, _, _) in enumerate(ROWS)}
-    for r in sorted(payload["rows"], key=lambda r: (r["family"] != "point_nav", order[r["method"]])):
-        lines.append(f"| {r['row']} (`{r['method']}`) | {r['family']} | {r['paper']} | {fmt_rate(r)} | "
-                     f"{r['train_wall_s']} | {r['device']} |")
-    write("table1", payload, "\n".join(lines) + "\n", quiet=True)
-
+TABLE1 = Table(
+    name="table1",
+    title="Table 1: demos biased by 10 cm (held-out fold)",
+    presets={"point_nav": "point_nav-biased", "reacher": "reacher-biased"},
+    rows=[
+        Row("learning from scratch (few-shot)", "bc-few", {"point_nav": 0, "reacher": 0}),
+        Row("learning from scratch (many)", "bc-many", {"point_nav": 0, "reacher": 0}),
+        Row("meta-imitation", "meta-imitation", {"point_nav": 100, "reacher": 90}),
+        Row("meta-imitation (masked-states)", "meta-imitation-masked", {"point_nav": 100, "reacher": 60}),
+        Row("LeaF (ours)", "leaf-metric", {"point_nav": 100, "reacher": 90}),
+    ],
+)
 
 if __name__ == "__main__":
-    main()
+    main(TABLE1, __doc__)

@@ -60,6 +60,10 @@ class Config:
     mask_obs: tuple[int, ...] = ()
     """observation indices hidden from the policy (zeroed), e.g. for masked-state ablations"""
 
+    init_from: str = ""
+    """a run directory whose latest theta starts this run (e.g. a meta-imitation run, which the
+    paper found shortens meta-training on picking); alpha, phi and the optimiser start fresh"""
+
     # inner loop (the learned imitation procedure)
     inner_steps: int = 4
     """inner SGD steps; step k uses demo k mod n_demos"""

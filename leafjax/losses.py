@@ -59,6 +59,34 @@ def metric_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
     return masked_mean(jnp.sum(residual**2, -1), demo.mask)
 
 
+class _CriticNet(nn.Module):
+    """Q_phi([s*, a*, mu]) = |mu - a*|^2 + MLP([s*, a*, mu]), a scalar; the MLP's last layer starts at 0."""
+
+    hidden: int
+
+    @nn.compact
+    def __call__(self, obs, actions, mu):
+        x = jnp.concatenate([obs, actions, mu], -1)
+        h = jnp.tanh(nn.Dense(self.hidden)(x))
+        h = jnp.tanh(nn.Dense(self.hidden)(h))
+        learned = nn.Dense(1, kernel_init=nn.initializers.zeros)(h)[..., 0]
+        return jnp.sum((mu - actions) ** 2, -1) + learned
+
+
+def critic_init(key, obs_size: int, act_size: int, hidden: int):
+    return _CriticNet(hidden).init(key, jnp.zeros((obs_size,)), jnp.zeros((act_size,)), jnp.zeros((act_size,)))
+
+
+def critic_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
+    """Learned critic: mean_t Q_phi(s*_t, a*_t, mu_t), a scalar MLP; equals ``l2`` at init.
+
+    Unlike ``metric`` (a squared residual, minimised where f_phi = 0) it can shape the inner
+    gradient in any direction, e.g. past a gesture's hovering point to the handle it points at.
+    """
+    hidden = phi["params"]["Dense_0"]["kernel"].shape[-1]
+    return masked_mean(_CriticNet(hidden).apply(phi, demo.obs, demo.actions, mu), demo.mask)
+
+
 def linear_init(key, obs_size: int, act_size: int, hidden: int):
     scale = 1.0 / jnp.sqrt(obs_size + act_size)
     return {"w": scale * jax.random.normal(key, (act_size, obs_size + act_size)), "b": jnp.zeros(act_size)}
@@ -76,5 +104,6 @@ def linear_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
 LOSSES: dict[str, AdaptationLoss] = {
     "l2": AdaptationLoss(init=lambda key, o, a, h: {}, value=l2_value, needs_actions=True),
     "metric": AdaptationLoss(init=metric_init, value=metric_value, needs_actions=True),
+    "critic": AdaptationLoss(init=critic_init, value=critic_value, needs_actions=True),
     "linear": AdaptationLoss(init=linear_init, value=linear_value, needs_actions=False),
 }

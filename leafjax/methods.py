@@ -23,6 +23,7 @@ METHODS: dict[str, Method] = {
     for m in [
         Method("leaf-l2", "leaf", "l2", "LeaF with the fixed L2 (behaviour-cloning) adaptation loss"),
         Method("leaf-metric", "leaf", "metric", "LeaF with a learned L2-metric / action-target loss"),
+        Method("leaf-critic", "leaf", "critic", "LeaF with a learned critic Q_phi(s*, a*, mu) as the adaptation loss"),
         Method("meta-imitation", "meta-imitation", "linear",
                "DAML-style: learned linear loss inside, BC of theta' on a held-out perfect demo outside"),
         Method("meta-imitation-masked", "meta-imitation", "linear",

@@ -10,6 +10,10 @@ from leafjax.config import Config, DataConfig
 # the authors' 40 / 100 (measured to learn point_nav in minutes on 2 cores; see README).
 _FAST_2D = dict(hidden=(64, 64), envs_per_task=20, n_meta=20)
 
+# GPU settings for the 3D families (horizon 100): the authors' 4x64 policy and 20 tasks per
+# meta-batch, fewer meta-updates per rollout batch (20, not 100) so an iteration stays short.
+_GPU_3D = dict(hidden=(64, 64, 64, 64), tasks_per_batch=20, envs_per_task=20, n_meta=20, iterations=600)
+
 PRESETS: dict[str, tuple[Config, str]] = {
     "point_nav-biased": (
         Config(data=DataConfig(family="point_nav", flaw="biased", bias=0.10), method="leaf-metric", iterations=200,
@@ -29,6 +33,22 @@ PRESETS: dict[str, tuple[Config, str]] = {
         Config(data=DataConfig(family="reacher", flaw="biased", bias=0.10), method="leaf-metric", iterations=600,
                **_FAST_2D),
         "Table 1, reacher: LeaF from demos biased by 10 cm",
+    ),
+    "door-gesture": (
+        Config(data=DataConfig(family="door", flaw="gesture"), method="leaf-metric", **_GPU_3D),
+        "Table 2, door: LeaF from demos that hover before the goal door's handle",
+    ),
+    "door-mixed": (
+        Config(data=DataConfig(family="door", flaw="mixed"), method="leaf-critic", **_GPU_3D),
+        "Table 2, door: LeaF (critic) from mixed demos (each perfect/biased/noisy/truncated/gesture)",
+    ),
+    "pick-gesture": (
+        Config(data=DataConfig(family="pick", flaw="gesture"), method="leaf-metric", **_GPU_3D),
+        "Table 2, pick: LeaF from demos that hover 5 cm above the goal box",
+    ),
+    "mixed-mixed": (
+        Config(data=DataConfig(family="mixed", flaw="mixed"), method="leaf-critic", **_GPU_3D),
+        "the mixed scene (3 doors, 3 boxes, six tasks) from mixed demos",
     ),
     "tiny": (
         Config(

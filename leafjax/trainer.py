@@ -17,6 +17,7 @@ import numpy as np
 from tqdm import tqdm
 
 from leafjax import checkpoint, demos
+from leafjax.cli import BadInput
 from leafjax.config import Config
 from leafjax.demos import N_FOLDS, DemoError
 from leafjax.meta import Learner, select_region
@@ -77,9 +78,35 @@ def unstack(tree, n: int):
     return [jax.tree.map(lambda x, i=i: x[i], tree) for i in range(n)]
 
 
+def run_theta(run_dir) -> dict:
+    """The policy parameters theta of ``run_dir``'s latest checkpoint."""
+    cfg = checkpoint.read_config(run_dir)
+    learner = Learner(cfg, make(cfg.data.family))
+    state, _ = checkpoint.restore_latest(checkpoint.manager(run_dir, cfg.keep_checkpoints),
+                                         learner.init_state(cfg.seed))
+    if state is None:
+        raise BadInput(f"{run_dir}: no checkpoint to take theta from (--init-from)")
+    return state.params.theta
+
+
+def initial_state(learner: Learner, cfg: Config):
+    """A fresh state; with ``cfg.init_from`` its theta is that run's (same policy shape required)."""
+    state = learner.init_state(cfg.seed)
+    if not cfg.init_from:
+        return state
+    theta = run_theta(cfg.init_from)
+    shapes = lambda t: jax.tree.map(jnp.shape, t)
+    if jax.tree.structure(theta) != jax.tree.structure(state.params.theta) or shapes(theta) != shapes(
+            state.params.theta):
+        raise BadInput(f"{cfg.init_from}: its policy does not match this run's (hidden={cfg.hidden}, "
+                       f"{learner.family.name} observation/action sizes); --init-from needs the same policy shape")
+    params = state.params.replace(theta=theta)
+    return state.replace(params=params, opt_state=learner.optimizer.init(params))
+
+
 def restore_seeds(learner: Learner, cfgs: list[Config], mgrs):
     """Each seed's state at the newest step that every seed has (fresh states if none)."""
-    fresh = [learner.init_state(c.seed) for c in cfgs]
+    fresh = [initial_state(learner, c) for c in cfgs]
     latest = [checkpoint.restore_latest(m, f)[1] for m, f in zip(mgrs, fresh)]
     if any(step is None for step in latest):
         return fresh, 0

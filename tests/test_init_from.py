@@ -1,0 +1,28 @@
+"""``--init-from RUN``: theta starts from another run's latest checkpoint (e.g. meta-imitation's)."""
+
+import dataclasses
+
+import jax
+import numpy as np
+import pytest
+
+from leafjax.cli import BadInput
+from leafjax.meta import Learner
+from leafjax.trainer import initial_state, run_theta, train
+from tasks import make
+
+
+@pytest.mark.slow
+def test_init_from_takes_theta_and_refuses_another_shape(tiny_cfg, tmp_path):
+    source = dataclasses.replace(tiny_cfg, method="meta-imitation", iterations=2)
+    train(source, tmp_path / "mi", quiet=True)
+    theta = run_theta(tmp_path / "mi")
+    cfg = dataclasses.replace(tiny_cfg, method="leaf-critic", init_from=str(tmp_path / "mi"))
+    state = initial_state(Learner(cfg, make(cfg.data.family)), cfg)
+    for a, b in zip(jax.tree.leaves(state.params.theta), jax.tree.leaves(theta)):
+        np.testing.assert_array_equal(a, b)
+    fresh = Learner(source, make(cfg.data.family)).init_state(source.seed).params.theta
+    assert any(not np.array_equal(a, b) for a, b in zip(jax.tree.leaves(theta), jax.tree.leaves(fresh)))
+    wider = dataclasses.replace(cfg, hidden=(8,))
+    with pytest.raises(BadInput, match="does not match"):
+        initial_state(Learner(wider, make(cfg.data.family)), wider)

@@ -1,0 +1,57 @@
+"""The adaptation losses: the learned ones start as L2, and the inner step carries phi's gradient."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from leafjax.adapt import MetaParams, init_alpha, make_adapt
+from leafjax.demos import Demos
+from leafjax.losses import LOSSES, l2_value, masked_mean
+from leafjax.networks import init_policy, make_policy
+
+OBS, ACT, T = 5, 2, 6
+
+
+def demo(key) -> Demos:
+    k1, k2 = jax.random.split(key)
+    mask = jnp.arange(T) < 4  # the last two steps are padding
+    return Demos(obs=jax.random.normal(k1, (T, OBS)), actions=jax.random.normal(k2, (T, ACT)), mask=mask)
+
+
+def test_masked_mean_ignores_padding():
+    assert float(masked_mean(jnp.array([1.0, 3.0, 100.0]), jnp.array([True, True, False]))) == 2.0
+
+
+def test_l2_by_hand():
+    d = Demos(obs=jnp.zeros((2, OBS)), actions=jnp.array([[1.0, 0.0], [0.0, 2.0]]), mask=jnp.array([True, True]))
+    mu = jnp.array([[0.0, 0.0], [0.0, 0.0]])
+    assert float(l2_value({}, d, mu)) == pytest.approx((1.0 + 4.0) / 2)
+
+
+@pytest.mark.parametrize("name", ["metric", "critic"])
+def test_learned_losses_equal_l2_at_init(name):
+    d = demo(jax.random.PRNGKey(0))
+    mu = jax.random.normal(jax.random.PRNGKey(1), (T, ACT))
+    phi = LOSSES[name].init(jax.random.PRNGKey(2), OBS, ACT, 8)
+    np.testing.assert_allclose(LOSSES[name].value(phi, d, mu), l2_value({}, d, mu), rtol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["metric", "critic", "linear"])
+def test_adapted_policy_depends_on_phi(name):
+    """d theta' / d phi != 0: the learned loss shapes the inner step (second order)."""
+    hidden = (8,)
+    mean = make_policy(ACT, hidden, 0.1, ())
+    theta = init_policy(jax.random.PRNGKey(3), OBS, ACT, hidden, 0.1, -1.0)
+    loss = LOSSES[name]
+    phi = loss.init(jax.random.PRNGKey(4), OBS, ACT, 8)
+    adapt = make_adapt(mean, loss, grad_clip=10.0, first_order=False)
+    d = jax.tree.map(lambda x: x[None], demo(jax.random.PRNGKey(5)))
+    probe = jax.random.normal(jax.random.PRNGKey(6), (3, OBS))
+
+    def out(phi):
+        params = MetaParams(theta=theta, alpha=init_alpha(theta, 2, 0.1), phi=phi)
+        return jnp.sum(mean(adapt(params, d, 2), probe) ** 2)
+
+    g = jax.grad(out)(phi)
+    assert sum(float(jnp.sum(x**2)) for x in jax.tree.leaves(g)) > 0.0
