@@ -69,7 +69,8 @@ class TaskFamily(Env, abc.ABC):
     """A distribution of tasks over one MJX scene.
 
     Subclasses set ``name``, ``horizon``, ``goal_dim`` and build ``self.mj_model`` /
-    ``self.mjx_model`` in ``__init__``, and implement the abstract methods below.
+    ``self.mjx_model`` in ``__init__``, and implement the abstract methods below.  A family whose
+    tasks change the scene itself (not only its initial state) overrides ``physics_model``.
     """
 
     name: str
@@ -82,6 +83,11 @@ class TaskFamily(Env, abc.ABC):
         self.n_frames = n_frames
 
     # ---- the task distribution -------------------------------------------------------------
+    def physics_model(self, task: Task) -> mjx.Model:
+        """The MJX model that simulates ``task``: the family's shared model unless a subclass
+        moves bodies per task.  Under ``vmap`` over tasks only the fields it replaces are batched."""
+        return self.mjx_model
+
     @abc.abstractmethod
     def sample_task(self, key: jax.Array) -> Task:
         """Draws one task (goal index, object positions, ...)."""
@@ -129,7 +135,8 @@ class TaskFamily(Env, abc.ABC):
         task = state.info["task"]
         ctrl = jnp.clip(action, -1.0, 1.0)
         data = state.pipeline_state.replace(ctrl=ctrl)
-        data = jax.lax.fori_loop(0, self.n_frames, lambda _, d: mjx.step(self.mjx_model, d), data)
+        model = self.physics_model(task)
+        data = jax.lax.fori_loop(0, self.n_frames, lambda _, d: mjx.step(model, d), data)
         t = state.info["t"] + 1
         success = self.is_success(data, task).astype(jnp.float32)
         return state.replace(

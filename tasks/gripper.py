@@ -7,9 +7,12 @@ hinge, with a vertical bar handle in front of it that is free to spin about its 
 ``n_boxes`` free boxes on the table in front of the doors.  The gripper position is the grasp
 centre, midway between the fingers.
 
-Task (``GripperTask``): the boxes' start positions and ``goal_idx``:
+Task (``GripperTask``): the door layout, the boxes' start positions and ``goal_idx``:
 ``goal_idx < n_doors`` means "open door ``goal_idx``", otherwise "pick box ``goal_idx - n_doors``".
 ``door`` is (3 doors, 0 boxes), ``pick`` (0, 3), ``mixed`` (3, 3) with any of the six tasks.
+The layout (``door_layout``) places the closed panels left to right across the workspace's width,
+at least ``DOOR_GAP`` apart (uniformly over all such rows), each at its own depth; the task's
+physics model (``physics_model``) moves the door frames there, so every task is its own scene.
 
 Success: a door task when the goal handle has moved >= 20 cm from its closed position; a pick task
 when the goal box is held between the closed fingers and within 2 cm of its goal location, which is
@@ -59,9 +62,14 @@ HAND_Z_MIN = FINGER_RADIUS + 0.001  # grasp centre height at which the fingers t
 WORKSPACE = ((-0.5, 0.5), (-0.35, 0.35), (HAND_Z_MIN, 0.35))
 
 # Doors: hinge at the left edge of each panel, which swings towards the gripper (-y) on opening.
+# Per task, the closed panels lie in DOOR_ROW, in slot order from left to right, at least DOOR_GAP
+# apart, and each front face at DOOR_Y +- DOOR_Y_JITTER: every handle stays inside the workspace,
+# also along the expert's pull, and in mixed clear of the boxes.
 N_DOORS = 3
-DOOR_X = (-0.3, 0.0, 0.3)  # nominal hinge-frame x of each door is DOOR_X - DOOR_WIDTH / 2
-DOOR_Y = 0.3  # front face of the closed panels
+DOOR_ROW = WORKSPACE[0]  # x range of the row of closed panels
+DOOR_GAP = 0.02  # m: least gap between neighbouring panels
+DOOR_Y = 0.3  # mean front face of the closed panels
+DOOR_Y_JITTER = 0.03  # m: each door's depth is uniform in DOOR_Y +- this
 DOOR_WIDTH = 0.26
 DOOR_HEIGHT = 0.25
 DOOR_THICK = 0.02
@@ -103,8 +111,34 @@ _GRASP_FRICTION = "1 1 0.005 0.0001 0.0001"
 _TABLE_FRICTION = "0.5 0.5 0.005 0.0001 0.0001"
 
 
-def _door_frame_x(i: int) -> float:
-    return DOOR_X[i] - DOOR_WIDTH / 2
+def _door_row_slack(n_doors: int) -> float:
+    """The free width (m) of DOOR_ROW once ``n_doors`` panels and their least gaps are placed."""
+    return DOOR_ROW[1] - DOOR_ROW[0] - n_doors * DOOR_WIDTH - (n_doors - 1) * DOOR_GAP
+
+
+def _door_row_x(shift: jax.Array) -> jax.Array:
+    """Hinge-frame x (the panels' left edges) [n_doors] of the row whose door ``i`` is pushed
+    ``shift[i]`` (non-decreasing, within the slack) right of the tightest packing at the left."""
+    return DOOR_ROW[0] + jnp.arange(shift.shape[0]) * (DOOR_WIDTH + DOOR_GAP) + shift
+
+
+def door_layout(key: jax.Array, n_doors: int) -> jax.Array:
+    """A random row of doors: hinge-frame positions [n_doors, 3] (m), the foot of each hinge.
+
+    Sorted uniform shifts split the slack into the n_doors + 1 gaps uniformly over the simplex, so
+    every non-overlapping row in DOOR_ROW is equally likely; each door's depth is drawn apart.
+    """
+    key_x, key_y = jax.random.split(key)
+    shift = jnp.sort(jax.random.uniform(key_x, (n_doors,), maxval=_door_row_slack(n_doors)))
+    y = DOOR_Y + jax.random.uniform(key_y, (n_doors,), minval=-DOOR_Y_JITTER, maxval=DOOR_Y_JITTER)
+    return jnp.stack([_door_row_x(shift), y, jnp.zeros(n_doors)], -1)
+
+
+def mean_door_layout(n_doors: int) -> jax.Array:
+    """The expected row of ``door_layout`` [n_doors, 3]: even gaps, every door at DOOR_Y.  The
+    scene's MJCF places the doors here; each task's ``physics_model`` moves them."""
+    shift = _door_row_slack(n_doors) * jnp.arange(1, n_doors + 1) / (n_doors + 1)
+    return jnp.stack([_door_row_x(shift), jnp.full(n_doors, DOOR_Y), jnp.zeros(n_doors)], -1)
 
 
 def build_scene(n_doors: int, n_boxes: int) -> str:
@@ -113,9 +147,9 @@ def build_scene(n_doors: int, n_boxes: int) -> str:
     (x0, x1), (y0, y1), (z0, z1) = WORKSPACE
     hx, hy, hz = HANDLE_OFFSET
     doors, boxes, pairs = [], [], []
-    for i in range(n_doors):
+    for i, (fx, fy, fz) in enumerate(mean_door_layout(n_doors).tolist()):
         doors.append(f"""
-    <body name="door{i}_frame" pos="{_door_frame_x(i)} {DOOR_Y} 0">
+    <body name="door{i}_frame" pos="{fx} {fy} {fz}">
       <geom type="box" size="0.01 0.02 {DOOR_HEIGHT / 2}" pos="-0.01 {DOOR_THICK / 2} {DOOR_HEIGHT / 2}" rgba="0.4 0.3 0.2 1"/>
       <body name="door{i}">
         <joint name="door{i}" type="hinge" axis="0 0 -1" range="0 {DOOR_RANGE}" damping="{DOOR_DAMPING}"/>
@@ -233,6 +267,7 @@ CLOSURE_ON_BOX = FINGER_TRAVEL - BOX_HALF
 
 @struct.dataclass
 class GripperTask:
+    door_pos: jax.Array  # [n_doors, 3] hinge-frame positions (m), left to right = observation slot order
     box_pos: jax.Array  # [n_boxes, 3] box start centres (m), in observation slot order
     goal_idx: jax.Array  # [] int32: < n_doors opens that door, else picks box goal_idx - n_doors
 
@@ -267,10 +302,17 @@ class GripperFamily(TaskFamily):
         self._fingers_v = jnp.array([vadr("finger_l"), vadr("finger_r")])
         self._hinge_q = jnp.array([qadr(f"door{i}") for i in range(self.n_doors)], jnp.int32)
         self._box_q = jnp.array([qadr(f"box{j}") for j in range(self.n_boxes)], jnp.int32)
-        # Door frames (hinge feet) are fixed: MJX places a mocap body after the kinematic tree, so
-        # a hinged child of a mocap frame would not follow it, and per-task door positions would
-        # need a per-env model.
-        self._door_frames = jnp.array([[_door_frame_x(i), DOOR_Y, 0.0] for i in range(self.n_doors)]).reshape(-1, 3)
+        # The door frames are static bodies, moved per task through the model's body_pos: MJX places
+        # mocap bodies after the kinematic tree, so a hinged door cannot hang on a mocap frame.
+        self._door_bodies = jnp.array([mj_model.body(f"door{i}_frame").id for i in range(self.n_doors)], jnp.int32)
+
+    def physics_model(self, task: GripperTask) -> mjx.Model:
+        """The scene with its door frames at ``task.door_pos`` (each door's hinge, panel and handle
+        follow their frame); without doors, the shared model."""
+        if self.n_doors == 0:
+            return self.mjx_model
+        body_pos = self.mjx_model.body_pos.at[self._door_bodies].set(task.door_pos)
+        return self.mjx_model.replace(body_pos=body_pos)
 
     # ---- scene readouts (pure functions of the physics state) --------------------------------
     def gripper_pos(self, data: mjx.Data) -> jax.Array:
@@ -284,13 +326,14 @@ class GripperFamily(TaskFamily):
     def door_angles(self, data: mjx.Data) -> jax.Array:
         return data.qpos[self._hinge_q]
 
-    def handle_pos(self, data: mjx.Data) -> jax.Array:
+    def handle_pos(self, data: mjx.Data, task: GripperTask) -> jax.Array:
         """Handle bar centres [n_doors, 3], exact for the current joint positions."""
         offset = jnp.broadcast_to(jnp.array(HANDLE_OFFSET), (self.n_doors, 3))
-        return self._door_frames + _rot_open(offset, self.door_angles(data))
+        return task.door_pos + _rot_open(offset, self.door_angles(data))
 
-    def handle_closed(self) -> jax.Array:
-        return self._door_frames + jnp.array(HANDLE_OFFSET)
+    def handle_closed(self, task: GripperTask) -> jax.Array:
+        """Handle bar centres [n_doors, 3] with every door of ``task`` closed."""
+        return task.door_pos + jnp.array(HANDLE_OFFSET)
 
     def box_pos(self, data: mjx.Data) -> jax.Array:
         """Box centres [n_boxes, 3]."""
@@ -318,9 +361,9 @@ class GripperFamily(TaskFamily):
     def fingers_still(self, data: mjx.Data) -> jax.Array:
         return jnp.abs(jnp.mean(data.qvel[self._fingers_v])) < FINGERS_STILL
 
-    def handle_in_hand(self, data: mjx.Data) -> jax.Array:
+    def handle_in_hand(self, data: mjx.Data, task: GripperTask) -> jax.Array:
         """[n_doors] bool: the handle bar is between the fingers, which are closed on it."""
-        rel = self.handle_pos(data) - self.gripper_pos(data)
+        rel = self.handle_pos(data, task) - self.gripper_pos(data)
         q = self.closure(data)
         squeezing = (q > CLOSURE_ON_BAR - 0.004) & (q < FINGER_TRAVEL - 0.003)
         between = (
@@ -332,13 +375,14 @@ class GripperFamily(TaskFamily):
 
     # ---- the task distribution ---------------------------------------------------------------
     def sample_task(self, key: jax.Array) -> GripperTask:
-        key_perm, key_x, key_y, key_goal = jax.random.split(key, 4)
+        # Split 5 ways: the first four keys are those of a 4-way split, so box tasks are unchanged.
+        key_perm, key_x, key_y, key_goal, key_doors = jax.random.split(key, 5)
         columns = jax.random.permutation(key_perm, jnp.array(BOX_COLUMNS))[: self.n_boxes]
         box_x = columns + jax.random.uniform(key_x, (self.n_boxes,), minval=-BOX_JITTER_X, maxval=BOX_JITTER_X)
         box_y = jax.random.uniform(key_y, (self.n_boxes,), minval=BOX_Y[0], maxval=BOX_Y[1])
         box_pos = jnp.stack([box_x, box_y, jnp.full((self.n_boxes,), BOX_HALF - BOX_SINK)], -1)
         goal_idx = jax.random.randint(key_goal, (), 0, self.n_doors + self.n_boxes)
-        return GripperTask(box_pos=box_pos, goal_idx=goal_idx)
+        return GripperTask(door_pos=door_layout(key_doors, self.n_doors), box_pos=box_pos, goal_idx=goal_idx)
 
     def init_data(self, key: jax.Array, task: GripperTask) -> mjx.Data:
         data = mjx.make_data(self.mjx_model)
@@ -348,12 +392,12 @@ class GripperFamily(TaskFamily):
         box_qpos = jnp.concatenate([task.box_pos, jnp.broadcast_to(unit_quat, (self.n_boxes, 4))], -1)
         qpos = qpos.at[self._box_q[:, None] + jnp.arange(7)].set(box_qpos)
         data = data.replace(qpos=qpos)
-        return mjx.forward(self.mjx_model, data)
+        return mjx.forward(self.physics_model(task), data)
 
     # ---- observation, reward, success --------------------------------------------------------
     def observe(self, data: mjx.Data, task: GripperTask) -> jax.Array:
         pos = self.gripper_pos(data)
-        objects = jnp.concatenate([self.handle_pos(data), self.box_pos(data)])  # [n_doors + n_boxes, 3]
+        objects = jnp.concatenate([self.handle_pos(data, task), self.box_pos(data)])  # [n_doors + n_boxes, 3]
         finger = jnp.stack([self.closure(data) / FINGER_TRAVEL, jnp.mean(data.qvel[self._fingers_v]) / MAX_SPEED])
         return jnp.concatenate(
             [
@@ -382,9 +426,9 @@ class GripperFamily(TaskFamily):
             return box_value()
         return jnp.where(self._is_door_task(task), door_value(), box_value())
 
-    def handle_displacement(self, data: mjx.Data) -> jax.Array:
+    def handle_displacement(self, data: mjx.Data, task: GripperTask) -> jax.Array:
         """[n_doors] distance of each handle from its closed position (m)."""
-        return jnp.linalg.norm(self.handle_pos(data) - self.handle_closed(), axis=-1)
+        return jnp.linalg.norm(self.handle_pos(data, task) - self.handle_closed(task), axis=-1)
 
     def box_held(self, data: mjx.Data) -> jax.Array:
         """[n_boxes] bool: in hand and off the table."""
@@ -392,7 +436,7 @@ class GripperFamily(TaskFamily):
 
     def is_success(self, data: mjx.Data, task: GripperTask) -> jax.Array:
         def door():
-            return self.handle_displacement(data)[self._door_goal(task)] >= DOOR_SUCCESS
+            return self.handle_displacement(data, task)[self._door_goal(task)] >= DOOR_SUCCESS
 
         def box():
             j = self._box_goal(task)
@@ -409,8 +453,8 @@ class GripperFamily(TaskFamily):
 
         def door():
             i = self._door_goal(task)
-            reach = jnp.linalg.norm(self.handle_pos(data)[i] - pos)
-            progress = jnp.minimum(self.handle_displacement(data)[i] / DOOR_SUCCESS, 1.0)
+            reach = jnp.linalg.norm(self.handle_pos(data, task)[i] - pos)
+            progress = jnp.minimum(self.handle_displacement(data, task)[i] / DOOR_SUCCESS, 1.0)
             return -reach + 2.0 * progress
 
         def box():
@@ -423,18 +467,18 @@ class GripperFamily(TaskFamily):
         return self._select(task, door, box)
 
     # ---- scripted behaviour --------------------------------------------------------------------
-    def _door_expert(self, data: mjx.Data, i: jax.Array, aim_offset: jax.Array) -> jax.Array:
+    def _door_expert(self, data: mjx.Data, task: GripperTask, i: jax.Array, aim_offset: jax.Array) -> jax.Array:
         """Approach handle ``i`` from the front, close on it, pull it along its arc to 70 deg."""
         pos = self.gripper_pos(data)
-        handle = self.handle_pos(data)[i]
+        handle = self.handle_pos(data, task)[i]
         aim = handle + aim_offset
         err = aim - pos
-        grasped = self.handle_in_hand(data)[i]
+        grasped = self.handle_in_hand(data, task)[i]
         near = jnp.linalg.norm(err) < NEAR
         lined_up = (jnp.abs(err[0]) < LANE) & (jnp.abs(err[2]) < LANE) & (err[1] > -LANE)
         in_lane = lined_up & (near | self.fingers_open(data))
         approach = jnp.where(in_lane, aim, aim - jnp.array([0.0, PRE_GRASP, 0.0]))
-        radius = handle[:2] - self._door_frames[i, :2]
+        radius = handle[:2] - task.door_pos[i, :2]
         tangent = jnp.array([radius[1], -radius[0], 0.0]) / jnp.linalg.norm(radius)
         opening = self.door_angles(data)[i] < DOOR_OPEN_ANGLE
         pull = aim + jnp.where(opening, PULL_LEAD, 0.0) * tangent
@@ -473,7 +517,7 @@ class GripperFamily(TaskFamily):
         data = state.pipeline_state
         return self._select(
             task,
-            lambda: self._door_expert(data, self._door_goal(task), aim_offset),
+            lambda: self._door_expert(data, task, self._door_goal(task), aim_offset),
             lambda: self._box_expert(data, task, self._box_goal(task), aim_offset),
         )
 
@@ -484,7 +528,7 @@ class GripperFamily(TaskFamily):
         pos = self.gripper_pos(data)
 
         def door():
-            return self.handle_pos(data)[self._door_goal(task)] - jnp.array([0.0, PRE_GRASP, 0.0])
+            return self.handle_pos(data, task)[self._door_goal(task)] - jnp.array([0.0, PRE_GRASP, 0.0])
 
         def box():
             return self.box_pos(data)[self._box_goal(task)] + jnp.array([0.0, 0.0, BOX_HALF + GESTURE_ABOVE])

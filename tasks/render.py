@@ -52,7 +52,8 @@ def _camera(family: TaskFamily) -> mujoco.MjvCamera:
 def render_task(family: TaskFamily, task: Task, key: jax.Array, steps=(0,), width=480, height=360) -> np.ndarray:
     """An RGB image [height, width * len(steps), 3]: the episode of ``task`` after each of
     ``steps`` expert steps (the expert aims without offset)."""
-    model = copy.deepcopy(family.mj_model)  # recoloured for the picture only
+    model = copy.deepcopy(family.mj_model)  # recoloured and laid out for this task only
+    model.body_pos[:] = np.asarray(family.physics_model(task).body_pos)  # e.g. the task's doors
     ids, goal = _goal_geoms(family, task)
     for i in ids:  # keep each geom's alpha (point_nav's targets are see-through)
         model.geom_rgba[i, :3] = GOAL_RGB if i == goal else OTHER_RGB

@@ -7,13 +7,16 @@ batch that mixes the expert, the gesture and scripted waypoint programs; the tes
 
 from __future__ import annotations
 
+import copy
 import functools
 
 import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
 import pytest
 
+from leafjax.demos import N_FOLDS, fold_of
 from tasks import gripper as G
 from tasks.check import rollout_policy
 from tasks.registry import make
@@ -69,6 +72,15 @@ def _ramp(start, end, n):
     return jnp.linspace(jnp.asarray(start, jnp.float32), jnp.asarray(end, jnp.float32), n)
 
 
+def _packed_right_layout(n_doors):
+    """The doors pushed as far right and as deep as ``door_layout`` goes: far from the MJCF's
+    mean layout (hinge frames 4.5 to 13.5 cm right and 3 cm deeper), the last handle near the
+    workspace's edge."""
+    shift = jnp.full((n_doors,), G._door_row_slack(n_doors))
+    y = jnp.full((n_doors,), G.DOOR_Y + G.DOOR_Y_JITTER)
+    return jnp.stack([G._door_row_x(shift), y, jnp.zeros(n_doors)], -1)
+
+
 def _scenarios(name, family, key):
     """(label, task, mode, targets, grips) for the family's batch."""
     n = N_EPISODES[name]
@@ -99,8 +111,10 @@ def _scenarios(name, family, key):
             )
         out.append(("rest", task, WAYPOINTS, idle_t, idle_g))
     if name == "door":
-        # Pull door 1's handle along its arc to 0.6 rad (a handle displacement of 13 cm).
-        handle = np.asarray(family.handle_closed()[1])
+        # Pull door 2's handle along its arc to 0.6 rad (a handle displacement of 13 cm), in a
+        # layout that is not the model's default.
+        task = task.replace(door_pos=_packed_right_layout(family.n_doors))
+        handle = np.asarray(family.handle_closed(task)[2])
         arc = np.asarray(G._rot_open(jnp.broadcast_to(jnp.array(G.HANDLE_OFFSET), (30, 3)), jnp.linspace(0, 0.6, 30)))
         arc = arc + handle - np.array(G.HANDLE_OFFSET)
         front = handle - [0, G.PRE_GRASP, 0]
@@ -118,7 +132,7 @@ def _scenarios(name, family, key):
     if name == "mixed":
         # The same waypoint program (grab box 0 and lift it, then go to a handle) under every goal.
         box = np.asarray(task.box_pos[0])
-        handle = np.asarray(family.handle_closed()[2])
+        handle = np.asarray(family.handle_closed(task)[2])
         program = _path(
             (box + [0, 0, 0.07], -1.0, 20),
             (box, -1.0, 15),
@@ -203,18 +217,64 @@ def test_closed_gripper_carries_box_and_open_one_does_not():
             assert abs(lift) < 0.01, lift
 
 
-def test_pulled_handle_opens_its_door_only():
-    family, labels, _, rollout = _results("door")
+def test_pulled_handle_opens_its_door_only_at_a_non_default_layout():
+    family, labels, tasks, rollout = _results("door")
     split = _obs_slices(family)
-    closed = np.asarray(family.handle_closed())
+    default = family.mj_model.body_pos[np.asarray(family._door_bodies)]
     for label, should_open in (("pull_closed", True), ("pull_open", False)):
-        _, handles = split(rollout.obs[labels.index(label)])
-        moved = np.linalg.norm(handles[-1] - closed, axis=-1)
+        e = labels.index(label)
+        task = jax.tree.map(lambda x, e=e: x[e], tasks)
+        assert np.linalg.norm(np.asarray(task.door_pos) - default, axis=-1).min() > 0.05
+        _, handles = split(rollout.obs[e])
+        moved = np.linalg.norm(handles[-1] - np.asarray(family.handle_closed(task)), axis=-1)
         if should_open:
-            assert moved[1] > 0.10, moved
-            assert moved[0] < 1e-3 and moved[2] < 1e-3, moved
+            assert moved[2] > 0.10, moved
+            assert moved[0] < 1e-3 and moved[1] < 1e-3, moved
         else:
             assert moved.max() < 0.01, moved
+
+
+def test_observation_shows_each_tasks_door_layout():
+    family, labels, tasks, rollout = _results("door")
+    experts = _episodes(labels, "expert")
+    _, handles = _obs_slices(family)(rollout.obs[experts, 0])  # [E, n_doors, 3] at the start
+    closed = np.asarray(jax.vmap(family.handle_closed)(jax.tree.map(lambda x: x[experts], tasks)))
+    np.testing.assert_allclose(handles, closed, atol=1e-5)
+    # Every episode starts from the same state: only the layouts differ, and so do the handles.
+    layouts = np.asarray(tasks.door_pos[experts])
+    for a, b in ((0, 1), (0, 2), (1, 2)):
+        assert np.abs(layouts[a] - layouts[b]).max() > 0.01
+        assert np.abs(handles[a] - handles[b]).max() > 0.01
+
+
+@pytest.mark.parametrize("name", ["door", "mixed"])
+def test_task_model_puts_doors_and_handles_at_the_task_layout(name):
+    """The task's model places each door frame at ``door_pos`` and each handle body where
+    ``handle_closed`` says (MuJoCo's C forward on the task's body_pos: an MJX compile costs 30 s
+    here; the pull test shows MJX's dynamics follow the same model)."""
+    family = make(name)
+    task = family.sample_task(jax.random.PRNGKey(0)).replace(door_pos=_packed_right_layout(family.n_doors))
+    model = copy.deepcopy(family.mj_model)
+    model.body_pos[:] = np.asarray(family.physics_model(task).body_pos)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    handles = np.array([model.body(f"door{i}_handle").id for i in range(family.n_doors)])
+    np.testing.assert_allclose(data.xpos[np.asarray(family._door_bodies)], task.door_pos, atol=1e-6)
+    np.testing.assert_allclose(data.xpos[handles], family.handle_closed(task), atol=1e-6)
+
+
+@pytest.mark.parametrize("name", ["door", "pick", "mixed"])
+def test_dataset_tasks_are_distinct_so_no_task_is_in_two_folds(name):
+    """Tasks drawn as ``leafjax.demos.generate`` draws them (one key per task id), dealt into folds:
+    no held-out task is (within 1 mm of) a training task, comparing every task parameter."""
+    family, n = make(name), 1000
+    tasks = jax.vmap(family.sample_task)(jax.random.split(jax.random.PRNGKey(0), n))
+    params = np.concatenate([np.asarray(x, np.float64).reshape(n, -1) for x in jax.tree.leaves(tasks)], axis=1)
+    folds = fold_of(np.arange(n))
+    for k in range(N_FOLDS):
+        held_out, train = params[folds == k], params[folds != k]
+        nearest = np.abs(held_out[:, None] - train[None]).max(-1).min()
+        assert nearest > 1e-3, (k, nearest)
 
 
 def test_observation_does_not_reveal_goal():
