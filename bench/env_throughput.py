@@ -58,7 +58,8 @@ def compile_step(env: TaskFamily, batch: int):
 
 
 def has_per_task_physics(env: TaskFamily) -> bool:
-    return type(env).physics_model is not TaskFamily.physics_model
+    """Whether a task gets a model of its own rather than the family's shared one."""
+    return env.physics_model(env.sample_task(jax.random.PRNGKey(0))) is not env.mjx_model
 
 
 def time_steps(step, state, actions: jax.Array, repeats: int) -> tuple[float, object]:

@@ -31,7 +31,7 @@ from flax import struct
 from leafjax.config import DataConfig
 from tasks.base import TaskFamily
 
-SCHEMA_VERSION = 2  # 2: folds hold a held-out perfect demo per task
+SCHEMA_VERSION = 3  # 2: folds hold a held-out perfect demo per task; 3: gripper tasks hold door_pos
 N_FOLDS = 5
 FLAWS = {
     "perfect": "the expert's trajectory",
