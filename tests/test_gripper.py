@@ -247,6 +247,24 @@ def test_observation_shows_each_tasks_door_layout():
         assert np.abs(handles[a] - handles[b]).max() > 0.01
 
 
+def test_door_layouts_do_not_overlap_and_keep_handles_in_the_workspace():
+    """Over many layouts (and the extremes): panels left to right at least DOOR_GAP apart inside
+    DOOR_ROW, and every handle inside the workspace from closed to the expert's pull angle."""
+    n = G.N_DOORS
+    sampled = jax.vmap(lambda k: G.door_layout(k, n))(jax.random.split(jax.random.PRNGKey(0), 2000))
+    left_packed = _packed_right_layout(n).at[:, 0].add(-G._door_row_slack(n))
+    layouts = np.concatenate([np.asarray(sampled), np.stack([_packed_right_layout(n), left_packed])])
+    edges = layouts[:, :, 0]
+    assert (np.diff(edges, axis=1) >= G.DOOR_WIDTH + G.DOOR_GAP - 1e-6).all()
+    assert edges.min() >= G.DOOR_ROW[0] - 1e-6 and edges.max() + G.DOOR_WIDTH <= G.DOOR_ROW[1] + 1e-6
+    assert np.abs(layouts[:, :, 1] - G.DOOR_Y).max() <= G.DOOR_Y_JITTER + 1e-6
+    angles = jnp.linspace(0.0, G.DOOR_OPEN_ANGLE, 8)
+    arc = np.asarray(G._rot_open(jnp.broadcast_to(jnp.array(G.HANDLE_OFFSET), (8, 3)), angles))
+    handles = layouts[:, :, None, :] + arc  # [layouts, doors, angles, 3]
+    for axis, (low, high) in enumerate(G.WORKSPACE):
+        assert low <= handles[..., axis].min() and handles[..., axis].max() <= high, axis
+
+
 @pytest.mark.parametrize("name", ["door", "mixed"])
 def test_task_model_puts_doors_and_handles_at_the_task_layout(name):
     """The task's model places each door frame at ``door_pos`` and each handle body where
