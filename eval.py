@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from leafjax.cli import run_main
 
@@ -30,7 +31,7 @@ def main(argv: list[str]) -> int:
 
     args = parser().parse_args(argv)
     result = evaluate_run(args.run_dir, fold=args.fold, demos_path=args.demos, episodes=args.episodes,
-                          inner_steps=args.inner_steps, seed=args.seed)
+                          inner_steps=args.inner_steps, seed=args.seed, log=lambda m: print(m, file=sys.stderr))
     print(json.dumps(result))
     return 0
 

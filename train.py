@@ -14,6 +14,13 @@ def _args(p):
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def check_bookkeeping(cfg) -> None:
+    """Counts that must be positive (a zero ``checkpoint_every`` would divide by zero mid-run)."""
+    for name in ("iterations", "checkpoint_every", "keep_checkpoints"):
+        if getattr(cfg, name) < 1:
+            raise BadInput(f"--{name.replace('_', '-')} {getattr(cfg, name)}: must be at least 1")
+
+
 def main(argv: list[str]) -> int:
     from leafjax import checkpoint
     from leafjax.presets import changed_fields
@@ -22,6 +29,7 @@ def main(argv: list[str]) -> int:
     args, cfg = parse_with_preset(argv, "train.py", _args)
     if not args.run_dir:
         raise BadInput("--run-dir DIR is required")
+    check_bookkeeping(cfg)
     if checkpoint.config_path(args.run_dir).exists():
         saved = checkpoint.read_config(args.run_dir)
         diff = [f for f in changed_fields(saved, cfg) if f != "iterations"]

@@ -1,7 +1,15 @@
-"""Orbax checkpoints of the whole TrainState, with the config as JSON beside them."""
+"""Orbax checkpoints of the whole TrainState, with the config as JSON beside them.
+
+Each saved step also gets ``integrity.json`` (the size and sha256 of every file orbax wrote), so
+that a truncated, deleted or altered file is found before restoring and named in the warning
+that skips it.  Checkpoints written before that record existed are checked by restoring them.
+"""
 
 from __future__ import annotations
 
+import hashlib
+import json
+import shutil
 import warnings
 from pathlib import Path
 
@@ -9,6 +17,13 @@ import jax
 import orbax.checkpoint as ocp
 
 from leafjax.config import Config, from_dict, to_json
+
+INTEGRITY = "integrity.json"
+
+
+class RunDirError(ValueError):
+    """A run directory that does not fit the command: unreadable config.json, or checkpoints whose
+    arrays do not match the config (another family or network size)."""
 
 
 def config_path(run_dir) -> Path:
@@ -24,33 +39,136 @@ def write_config(run_dir, cfg: Config) -> None:
 
 
 def read_config(run_dir) -> Config:
-    import json
-
-    return from_dict(json.loads(config_path(run_dir).read_text()))
+    path = config_path(run_dir)
+    try:
+        return from_dict(json.loads(path.read_text()))
+    except (json.JSONDecodeError, TypeError, KeyError) as e:
+        raise RunDirError(f"{path}: not a config written by train.py ({type(e).__name__}: {e})") from None
 
 
 def manager(run_dir, keep: int) -> ocp.CheckpointManager:
     options = ocp.CheckpointManagerOptions(max_to_keep=keep, create=True)
-    return ocp.CheckpointManager(Path(run_dir).absolute() / "checkpoints", options=options)
+    return ocp.CheckpointManager(Path(run_dir).absolute() / "checkpoints", options=options,
+                                 item_handlers=ocp.StandardCheckpointHandler())
+
+
+def step_dir(mgr: ocp.CheckpointManager, step: int) -> Path:
+    return Path(mgr.directory) / str(step)
 
 
 def save(mgr: ocp.CheckpointManager, state) -> None:
-    """Saves ``state`` under its step and waits until it is on disk."""
-    mgr.save(int(state.step), args=ocp.args.StandardSave(state))
+    """Saves ``state`` under its step, waits until it is on disk, then records its files."""
+    step = int(state.step)
+    if not mgr.save(step, args=ocp.args.StandardSave(state)):
+        raise RuntimeError(f"checkpoint {step_dir(mgr, step)} was not written: that step or a later one exists")
     mgr.wait_until_finished()
+    write_integrity(step_dir(mgr, step))
+
+
+# ---- integrity of a saved step ---------------------------------------------------------------
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def file_record(directory: Path) -> dict[str, dict]:
+    """``{relative path: {"size", "sha256"}}`` of every file under ``directory`` but the record."""
+    return {
+        str(p.relative_to(directory)): {"size": p.stat().st_size, "sha256": _sha256(p)}
+        for p in sorted(directory.rglob("*"))
+        if p.is_file() and not p.name.startswith(INTEGRITY)
+    }
+
+
+def write_integrity(directory: Path) -> None:
+    tmp = directory / f"{INTEGRITY}.tmp"
+    tmp.write_text(json.dumps(file_record(directory), indent=1))
+    tmp.replace(directory / INTEGRITY)
+
+
+def damage(directory: Path) -> str | None:
+    """What is wrong with a saved step's files, or None (also for steps saved without a record)."""
+    record_file = directory / INTEGRITY
+    if not record_file.exists():
+        return None
+    try:
+        record = json.loads(record_file.read_text())
+    except json.JSONDecodeError:
+        return f"{INTEGRITY} is unreadable"
+    for name, written in record.items():
+        path = directory / name
+        if not path.is_file():
+            return f"{name} is missing"
+        if path.stat().st_size != written["size"]:
+            return f"{name} is {path.stat().st_size} bytes, {written['size']} were written"
+        if _sha256(path) != written["sha256"]:
+            return f"{name} differs from what was written (sha256)"
+    return None
+
+
+# ---- restoring -------------------------------------------------------------------------------
+def _leaf_name(path) -> str:
+    """A key path as orbax names the array: ``params.theta.mlp.params.Dense_0.kernel``."""
+    return ".".join(str(getattr(k, "name", getattr(k, "key", getattr(k, "idx", k)))) for k in path)
+
+
+def shape_mismatch(stored, target) -> str | None:
+    """The first array of ``target`` whose shape the stored metadata tree lacks, or None."""
+    shapes = {m.name: tuple(m.shape) for m in jax.tree.leaves(stored)}
+    for path, leaf in jax.tree_util.tree_leaves_with_path(target):
+        name = _leaf_name(path)
+        if shapes.get(name) != tuple(leaf.shape):
+            have = "absent" if name not in shapes else f"shape {shapes[name]}"
+            return f"field '{name}': {have} in the checkpoint, shape {tuple(leaf.shape)} for config.json"
+    return None
+
+
+def _short(e: Exception) -> str:
+    return f"{type(e).__name__}: {str(e).splitlines()[0][:200] if str(e) else ''}"
 
 
 def restore_latest(mgr: ocp.CheckpointManager, target, max_step: int | None = None):
     """The newest checkpoint (at most ``max_step``) that restores into ``target``'s structure.
 
     Returns (state, step), or (None, None).  A damaged checkpoint is skipped with a warning
-    naming it, falling back to older ones.
+    naming it and what is wrong, falling back to older ones; a checkpoint whose arrays do not
+    fit ``target`` (the run's config) raises :class:`RunDirError`.
     """
     abstract = jax.tree.map(ocp.utils.to_shape_dtype_struct, target)
     steps = [s for s in mgr.all_steps() if max_step is None or s <= max_step]
     for step in sorted(steps, reverse=True):
-        try:
-            return mgr.restore(step, args=ocp.args.StandardRestore(abstract)), step
-        except Exception as e:  # orbax raises many types for damaged files
-            warnings.warn(f"skipping damaged checkpoint {mgr.directory / str(step)}: {type(e).__name__}: {e}")
+        where = step_dir(mgr, step)
+        problem = damage(where)
+        if problem is None:
+            try:
+                mismatch = shape_mismatch(mgr.item_metadata(step), abstract)
+            except Exception as e:  # orbax raises many types for damaged metadata
+                problem = _short(e)
+            else:
+                if mismatch:
+                    raise RunDirError(f"{where}: {mismatch}: the run's config does not match its checkpoints")
+        if problem is None:
+            try:
+                return mgr.restore(step, args=ocp.args.StandardRestore(abstract)), step
+            except Exception as e:  # orbax raises many types for damaged files
+                problem = _short(e)
+        warnings.warn(f"skipping damaged checkpoint {where}: {problem}", stacklevel=2)
     return None, None
+
+
+def set_aside_newer(mgr: ocp.CheckpointManager, step: int) -> list[Path]:
+    """Moves the checkpoints newer than ``step`` (the one a run resumes from: newer ones were
+    skipped as damaged) to ``checkpoints.skipped/``, so the resumed run can save those steps again."""
+    moved = []
+    for s in sorted(x for x in mgr.all_steps() if x > step):
+        dest = Path(mgr.directory).parent / "checkpoints.skipped" / str(s)
+        n = 1
+        while dest.exists():
+            dest, n = dest.with_name(f"{s}-{n}"), n + 1
+        dest.parent.mkdir(exist_ok=True)
+        shutil.move(step_dir(mgr, s), dest)
+        warnings.warn(f"moved checkpoint {step_dir(mgr, s)}, newer than the resumed iteration {step}, to {dest}",
+                      stacklevel=2)
+        moved.append(dest)
+    if moved:
+        mgr.reload()
+    return moved

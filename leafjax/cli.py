@@ -9,6 +9,7 @@ import argparse
 import sys
 from collections.abc import Callable
 
+from leafjax.checkpoint import RunDirError
 from leafjax.demos import DemoError
 from tasks.registry import UnknownName
 
@@ -17,16 +18,17 @@ class BadInput(ValueError):
     """A user error reported as one line and exit status 2."""
 
 
-BAD_INPUT = (BadInput, DemoError, UnknownName, FileNotFoundError)
+BAD_INPUT = (BadInput, DemoError, UnknownName, FileNotFoundError, RunDirError)
+DIVERGED = FloatingPointError  # a run stopped on NaN/inf: not bad input, but said in one line too
 
 
 def run_main(main: Callable[[list[str]], int], argv=None) -> None:
-    """Runs ``main`` and maps bad input to exit 2 with a one-line reason on stderr."""
+    """Runs ``main``; bad input exits 2 and a diverged run 1, each with a one-line reason on stderr."""
     try:
         code = main(sys.argv[1:] if argv is None else argv)
-    except BAD_INPUT as e:
+    except (*BAD_INPUT, DIVERGED) as e:
         print(f"error: {' '.join(str(e).split())}", file=sys.stderr)
-        code = 2
+        code = 1 if isinstance(e, DIVERGED) else 2
     sys.exit(code)
 
 

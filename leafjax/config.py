@@ -102,8 +102,11 @@ class Config:
     checkpoint_every: int = 10
     """iterations between checkpoints (and one at the end)"""
     keep_checkpoints: int = 3
+    """newest checkpoints kept on disk (older ones are deleted)"""
     data_dir: str = "data"
     """where datasets are generated and cached"""
+    demos: str = ""
+    """a dataset folder to use instead of generating one from `data` (its family must be data.family)"""
 
 
 def to_dict(cfg: Config) -> dict[str, Any]:

@@ -17,6 +17,7 @@ needs perfect demonstrations at meta-training time); nothing at test time does.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import os
@@ -42,6 +43,7 @@ FLAWS = {
     "mixed": "each demo draws one of the family's flaws",
 }
 _MIXABLE = ("perfect", "biased", "noisy", "truncated", "gesture")
+SIZE_FIELDS = ("horizon", "obs_size", "action_size")  # metadata fields checked against the family's sizes()
 
 
 class DemoError(ValueError):
@@ -206,9 +208,7 @@ def metadata(family: TaskFamily, cfg: DataConfig) -> dict:
         "seed": cfg.seed,
         "n_tasks": cfg.n_tasks,
         "n_demos": cfg.n_demos,
-        "horizon": family.horizon,
-        "obs_size": family.observation_size,
-        "action_size": family.action_size,
+        **dict(zip(SIZE_FIELDS, sizes(family))),
         "n_folds": N_FOLDS,
         "data_config": dataclasses.asdict(cfg),
     }
@@ -265,7 +265,16 @@ def read_metadata(path: Path, family: TaskFamily) -> dict:
         _fail(file, "schema_version", f"is {meta['schema_version']!r}, expected {SCHEMA_VERSION}")
     if meta["family"] != family.name:
         _fail(file, "family", f"is {meta['family']!r}, expected {family.name!r}")
+    for key, size in zip(SIZE_FIELDS, sizes(family)):
+        if key in meta and meta[key] != size:
+            _fail(file, key, f"is {meta[key]!r}, but family {family.name!r} has {size}")
     return meta
+
+
+@functools.cache
+def sizes(family: TaskFamily) -> tuple[int, int, int]:
+    """(horizon, observation size, action size); asked once per family (the observation size traces a reset)."""
+    return family.horizon, family.observation_size, family.action_size
 
 
 def _check_array(file: Path, name: str, x: np.ndarray, shape: tuple, kinds: str) -> None:
@@ -297,10 +306,13 @@ def load_fold(path: Path, fold: int, family: TaskFamily) -> DemoSet:
     n, k, t, _ = obs.shape
     if n == 0:
         _fail(file, "obs", "the fold holds no tasks")
-    _check_array(file, "obs", obs, (n, k, family.horizon, family.observation_size), "f")
-    _check_array(file, "actions", arrays["actions"], (n, k, family.horizon, family.action_size), "f")
+    horizon, obs_size, action_size = sizes(family)
+    _check_array(file, "obs", obs, (n, k, horizon, obs_size), "f")
+    _check_array(file, "actions", arrays["actions"], (n, k, horizon, action_size), "f")
     _check_array(file, "mask", arrays["mask"], (n, k, t), "b")
     _check_array(file, "task_id", arrays["task_id"], (n,), "iu")
+    if "success" in arrays:
+        _check_array(file, "success", arrays["success"], (n, k), "b")
     if not arrays["mask"][..., 0].all():
         _fail(file, "mask", "a demo has no valid first step")
     if (np.diff(arrays["mask"].astype(np.int8), axis=-1) > 0).any():
@@ -326,7 +338,7 @@ def load_fold(path: Path, fold: int, family: TaskFamily) -> DemoSet:
 
 def _perfect_demos(file: Path, arrays: dict, n: int, family: TaskFamily) -> Demos:
     """The optional held-out perfect demos; absent (user datasets) means all-masked zeros."""
-    t, o, a = family.horizon, family.observation_size, family.action_size
+    t, o, a = sizes(family)
     if "perfect.obs" not in arrays:
         return Demos(obs=jnp.zeros((n, t, o)), actions=jnp.zeros((n, t, a)), mask=jnp.zeros((n, t), bool))
     for name, shape, kinds in (("obs", (n, t, o), "f"), ("actions", (n, t, a), "f"), ("mask", (n, t), "b")):

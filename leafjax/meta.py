@@ -16,7 +16,7 @@ import numpy as np
 import optax
 from flax import struct
 
-from leafjax import networks, ppo
+from leafjax import health, networks, ppo
 from leafjax.adapt import MetaParams, init_alpha, make_adapt
 from leafjax.config import Config
 from leafjax.demos import Demos, DemoSet
@@ -168,6 +168,7 @@ class Learner:
                 "grad_norm": grad_norm.mean(),
                 "alpha_mean": alphas.mean(),
                 "alpha_abs_max": jnp.abs(alphas).max(),
+                "nonfinite": health.nonfinite_flags(loss, grad_norm, params.theta, params.alpha, params.phi),
             }
             new_state = state.replace(params=params, opt_state=opt_state, step=state.step + 1)
             return new_state, metrics

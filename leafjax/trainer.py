@@ -16,7 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm import tqdm
 
-from leafjax import checkpoint, demos
+from leafjax import checkpoint, demos, health
 from leafjax.config import Config
 from leafjax.demos import N_FOLDS, DemoError
 from leafjax.meta import Learner, select_region
@@ -28,7 +28,8 @@ def train_folds(cfg: Config) -> list[int]:
 
 
 def dataset_path(cfg: Config, family) -> Path:
-    return demos.ensure_dataset(family, cfg.data, cfg.data_dir)
+    """The run's dataset: ``cfg.demos`` when given, else the one ``cfg.data`` names (generated on first use)."""
+    return Path(cfg.demos) if cfg.demos else demos.ensure_dataset(family, cfg.data, cfg.data_dir)
 
 
 def training_set(learner: Learner, cfg: Config) -> demos.DemoSet:
@@ -87,6 +88,11 @@ def restore_seeds(learner: Learner, cfgs: list[Config], mgrs):
     return [checkpoint.restore_latest(m, f, max_step=step)[0] for m, f in zip(mgrs, fresh)], step
 
 
+def saved_iteration(mgr) -> str:
+    step = mgr.latest_step()
+    return "none saved" if step is None else f"iteration {step}"
+
+
 def train(cfg: Config, run_dir, quiet: bool = False) -> dict:
     """Meta-trains ``cfg`` into ``run_dir``, resuming from its latest checkpoint; returns the last metrics."""
     return train_seeds(cfg, [cfg.seed], [run_dir], quiet)[0]
@@ -98,16 +104,17 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
     run_dirs = [Path(d) for d in run_dirs]
     family = make(cfg.data.family)
     learner = Learner(cfg, family)
+    train_set = training_set(learner, cfg)  # loaded and validated before anything is written
     for c, d in zip(cfgs, run_dirs):
         checkpoint.write_config(d, c)
-    dataset_path(cfg, family)
     if not learner.method.meta_learned and learner.method.kind != "bc-many":
         if not quiet:
             print(f"{cfg.method} has no meta-training: eval.py trains it on each task's demos")
         return [{} for _ in seeds]
-    train_set = training_set(learner, cfg)
     mgrs = [checkpoint.manager(d, cfg.keep_checkpoints) for d in run_dirs]
     states, start = restore_seeds(learner, cfgs, mgrs)
+    for mgr in mgrs:
+        checkpoint.set_aside_newer(mgr, start)
     if start:  # said even with --quiet: a resumed run must never pass for a fresh one
         print(f"resuming {', '.join(map(str, run_dirs))} from iteration {start}")
     if learner.method.kind == "bc-many":
@@ -132,16 +139,16 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
         for log, m in zip(logs, metrics):
             log.append({"iteration": it + 1, "wall_time": wall, **m})
         bar.set_postfix(success=f"{np.mean([m['train_success'] for m in metrics]):.2f}")
-        bad = sorted({k for m in metrics for k, v in m.items() if not np.isfinite(v)})
-        if bad:
+        bad = {d: health.nonfinite_report(m) for d, m in zip(run_dirs, metrics)}
+        if any(bad.values()):
             for log in logs:
                 log.flush()
-            raise FloatingPointError(f"non-finite {', '.join(bad)} at iteration {it + 1}; last checkpoint kept")
+            raise FloatingPointError(health.stop_message(bad, it + 1, saved_iteration(mgrs[0])))
         if (it + 1) % cfg.checkpoint_every == 0 or it + 1 == cfg.iterations:
+            for log in logs:  # rows first: a kill between the two leaves rows past the checkpoint, dropped on resume
+                log.flush()
             for mgr, s in zip(mgrs, unstack(state, len(seeds))):
                 checkpoint.save(mgr, s)
-            for log in logs:
-                log.flush()
     for log in logs:
         log.flush()
     for mgr in mgrs:
