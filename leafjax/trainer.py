@@ -81,11 +81,12 @@ def unstack(tree, n: int):
 def restore_seeds(learner: Learner, cfgs: list[Config], mgrs):
     """Each seed's state at the newest step that every seed has (fresh states if none)."""
     fresh = [learner.init_state(c.seed) for c in cfgs]
-    latest = [checkpoint.restore_latest(m, f)[1] for m, f in zip(mgrs, fresh)]
-    if any(step is None for step in latest):
+    latest = [checkpoint.restore_latest(m, f) for m, f in zip(mgrs, fresh)]
+    if any(step is None for _, step in latest):
         return fresh, 0
-    step = min(latest)
-    return [checkpoint.restore_latest(m, f, max_step=step)[0] for m, f in zip(mgrs, fresh)], step
+    start = min(step for _, step in latest)
+    return [state if step == start else checkpoint.restore_latest(m, f, max_step=start)[0]
+            for (state, step), m, f in zip(latest, mgrs, fresh)], start
 
 
 def saved_iteration(mgr) -> str:

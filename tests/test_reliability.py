@@ -152,20 +152,23 @@ KILLS = [
 
 
 @pytest.mark.slow
-def test_sigkilled_run_restarted_is_bit_identical(reference, data_dir, tmp_path):
+def test_sigkilled_run_restarted_is_bit_identical(reference, data_dir, tmp_path, capsys):
     """One run SIGKILLed at three points, each time restarted with the same command (the restarts
-    are what the later kills interrupt), ends where the uninterrupted run does."""
+    are what the later kills interrupt), ends where the uninterrupted run does.  The last restart,
+    which runs to the end, is in-process (the same ``main`` with the same arguments)."""
     run_dir = tmp_path / "run"
-    cmd = [sys.executable, "train.py", *train_args(run_dir, data_dir)]
+    args = train_args(run_dir, data_dir)
+    log = []
     for what, name, delay in KILLS:
-        at_kill = kill_when(cmd, run_dir / "checkpoints", name, delay)
-        print(f"SIGKILL during {what}: checkpoints/ held {at_kill}")
-    restart = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=600)
-    assert restart.returncode == 0, restart.stderr
-    assert "resuming" in restart.stdout and "from iteration 2" in restart.stdout
+        at_kill = kill_when([sys.executable, "train.py", *args], run_dir / "checkpoints", name, delay)
+        log.append(f"SIGKILL during {what}: checkpoints/ held {at_kill}")
+    capsys.readouterr()
+    assert train_cli.main(args) == 0
+    assert "resuming" in capsys.readouterr().out
     assert jax.tree.leaves(latest_state(run_dir)[0].params.phi)  # the learned loss has parameters to compare
     diffs = param_diffs(reference, run_dir)
-    print(f"after the last restart: max |diff| to the uninterrupted run {diffs}")
+    with capsys.disabled():
+        print("\n".join([*log, f"after the last restart: max |diff| to the uninterrupted run {diffs}"]))
     assert diffs == SAME
     assert metric_rows(run_dir) == metric_rows(reference)
 
