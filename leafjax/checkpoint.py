@@ -65,6 +65,12 @@ def save(mgr: ocp.CheckpointManager, state) -> None:
     write_integrity(step_dir(mgr, step))
 
 
+def latest_saved(mgr: ocp.CheckpointManager) -> str:
+    """The newest saved iteration, in words."""
+    step = mgr.latest_step()
+    return "none saved" if step is None else f"iteration {step}"
+
+
 # ---- integrity of a saved step ---------------------------------------------------------------
 def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()

@@ -20,7 +20,11 @@ def all_finite(tree) -> jax.Array:
 
 
 def nonfinite_flags(loss, meta_gradient, theta, alpha, phi) -> jax.Array:
-    """Bit i set where ``QUANTITIES[i]`` holds a NaN or inf: int32 ``[]``."""
+    """Bit i set where ``QUANTITIES[i]`` holds a NaN or inf: int32 ``[]``.
+
+    Each argument is a pytree; ``meta_gradient`` may be its global norm at each update (``[n_meta]``),
+    which is non-finite exactly when an element is (or when the norm itself overflows).
+    """
     parts = (loss, meta_gradient, theta, alpha, phi)
     return sum((~all_finite(x)).astype(jnp.int32) << i for i, x in enumerate(parts))
 

@@ -89,11 +89,6 @@ def restore_seeds(learner: Learner, cfgs: list[Config], mgrs):
             for (state, step), m, f in zip(latest, mgrs, fresh)], start
 
 
-def saved_iteration(mgr) -> str:
-    step = mgr.latest_step()
-    return "none saved" if step is None else f"iteration {step}"
-
-
 def train(cfg: Config, run_dir, quiet: bool = False) -> dict:
     """Meta-trains ``cfg`` into ``run_dir``, resuming from its latest checkpoint; returns the last metrics."""
     return train_seeds(cfg, [cfg.seed], [run_dir], quiet)[0]
@@ -144,7 +139,7 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
         if any(bad.values()):
             for log in logs:
                 log.flush()
-            raise FloatingPointError(health.stop_message(bad, it + 1, saved_iteration(mgrs[0])))
+            raise FloatingPointError(health.stop_message(bad, it + 1, checkpoint.latest_saved(mgrs[0])))
         if (it + 1) % cfg.checkpoint_every == 0 or it + 1 == cfg.iterations:
             for log in logs:  # rows first: a kill between the two leaves rows past the checkpoint, dropped on resume
                 log.flush()

@@ -261,8 +261,11 @@ def rewrite(fold: int, **changes):
         file = path / f"fold_{fold}.npz"
         with np.load(file) as z:
             arrays = {k: z[k] for k in z.files}
-        for k, v in changes.items():
-            arrays.pop(k) if v is None else arrays.__setitem__(k, v(arrays[k]))
+        for k, change in changes.items():
+            if change is None:
+                del arrays[k]
+            else:
+                arrays[k] = change(arrays[k])
         np.savez(file, **arrays)
 
     return damage
@@ -398,8 +401,7 @@ def test_eval_on_a_run_whose_config_does_not_fit_its_checkpoints(reference, tmp_
 @pytest.mark.parametrize(
     "flag, value, valid",
     [
-        ("--preset", "nope", ["tiny", "point_nav-biased"]),
-        ("--method", "nope", list(METHODS)),
+        # unknown presets and methods: tests/test_cli.py::test_bad_input_exits_2_with_one_line
         ("--data.family", "nope", list(FAMILIES)),
         ("--data.flaw", "nope", ["perfect", "biased", "noisy", "truncated", "mixed"]),
         ("--data.flaw", "gesture", ["perfect", "biased", "noisy", "truncated", "mixed"]),  # point_nav has none
