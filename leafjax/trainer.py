@@ -16,7 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm import tqdm
 
-from leafjax import checkpoint, demos
+from leafjax import checkpoint, demos, health
 from leafjax.cli import BadInput
 from leafjax.config import Config
 from leafjax.demos import N_FOLDS, DemoError
@@ -29,7 +29,8 @@ def train_folds(cfg: Config) -> list[int]:
 
 
 def dataset_path(cfg: Config, family) -> Path:
-    return demos.ensure_dataset(family, cfg.data, cfg.data_dir)
+    """The run's dataset: ``cfg.demos`` when given, else the one ``cfg.data`` names (generated on first use)."""
+    return Path(cfg.demos) if cfg.demos else demos.ensure_dataset(family, cfg.data, cfg.data_dir)
 
 
 def training_set(learner: Learner, cfg: Config) -> demos.DemoSet:
@@ -107,11 +108,12 @@ def initial_state(learner: Learner, cfg: Config):
 def restore_seeds(learner: Learner, cfgs: list[Config], mgrs):
     """Each seed's state at the newest step that every seed has (fresh states if none)."""
     fresh = [initial_state(learner, c) for c in cfgs]
-    latest = [checkpoint.restore_latest(m, f)[1] for m, f in zip(mgrs, fresh)]
-    if any(step is None for step in latest):
+    latest = [checkpoint.restore_latest(m, f) for m, f in zip(mgrs, fresh)]
+    if any(step is None for _, step in latest):
         return fresh, 0
-    step = min(latest)
-    return [checkpoint.restore_latest(m, f, max_step=step)[0] for m, f in zip(mgrs, fresh)], step
+    start = min(step for _, step in latest)
+    return [state if step == start else checkpoint.restore_latest(m, f, max_step=start)[0]
+            for (state, step), m, f in zip(latest, mgrs, fresh)], start
 
 
 def train(cfg: Config, run_dir, quiet: bool = False) -> dict:
@@ -125,16 +127,17 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
     run_dirs = [Path(d) for d in run_dirs]
     family = make(cfg.data.family)
     learner = Learner(cfg, family)
+    train_set = training_set(learner, cfg)  # loaded and validated before anything is written
     for c, d in zip(cfgs, run_dirs):
         checkpoint.write_config(d, c)
-    dataset_path(cfg, family)
     if not learner.method.meta_learned and learner.method.kind != "bc-many":
         if not quiet:
             print(f"{cfg.method} has no meta-training: eval.py trains it on each task's demos")
         return [{} for _ in seeds]
-    train_set = training_set(learner, cfg)
     mgrs = [checkpoint.manager(d, cfg.keep_checkpoints) for d in run_dirs]
     states, start = restore_seeds(learner, cfgs, mgrs)
+    for mgr in mgrs:
+        checkpoint.set_aside_newer(mgr, start)
     if start:  # said even with --quiet: a resumed run must never pass for a fresh one
         print(f"resuming {', '.join(map(str, run_dirs))} from iteration {start}")
     if learner.method.kind == "bc-many":
@@ -159,16 +162,16 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
         for log, m in zip(logs, metrics):
             log.append({"iteration": it + 1, "wall_time": wall, **m})
         bar.set_postfix(success=f"{np.mean([m['train_success'] for m in metrics]):.2f}")
-        bad = sorted({k for m in metrics for k, v in m.items() if not np.isfinite(v)})
-        if bad:
+        bad = {d: health.nonfinite_report(m) for d, m in zip(run_dirs, metrics)}
+        if any(bad.values()):
             for log in logs:
                 log.flush()
-            raise FloatingPointError(f"non-finite {', '.join(bad)} at iteration {it + 1}; last checkpoint kept")
+            raise FloatingPointError(health.stop_message(bad, it + 1, checkpoint.latest_saved(mgrs[0])))
         if (it + 1) % cfg.checkpoint_every == 0 or it + 1 == cfg.iterations:
+            for log in logs:  # rows first: a kill between the two leaves rows past the checkpoint, dropped on resume
+                log.flush()
             for mgr, s in zip(mgrs, unstack(state, len(seeds))):
                 checkpoint.save(mgr, s)
-            for log in logs:
-                log.flush()
     for log in logs:
         log.flush()
     for mgr in mgrs:
