@@ -60,6 +60,10 @@ class Config:
     mask_obs: tuple[int, ...] = ()
     """observation indices hidden from the policy (zeroed), e.g. for masked-state ablations"""
 
+    init_from: str = ""
+    """a run directory whose latest theta starts this run (e.g. a meta-imitation run, which the
+    paper found shortens meta-training on picking); alpha, phi and the optimiser start fresh"""
+
     # inner loop (the learned imitation procedure)
     inner_steps: int = 4
     """inner SGD steps; step k uses demo k mod n_demos"""
@@ -104,8 +108,11 @@ class Config:
     checkpoint_every: int = 10
     """iterations between checkpoints (and one at the end)"""
     keep_checkpoints: int = 3
+    """newest checkpoints kept on disk (older ones are deleted)"""
     data_dir: str = "data"
     """where datasets are generated and cached"""
+    demos: str = ""
+    """a dataset folder to use instead of generating one from `data` (its family must be data.family)"""
 
 
 def to_dict(cfg: Config) -> dict[str, Any]:

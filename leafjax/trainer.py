@@ -16,7 +16,8 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm import tqdm
 
-from leafjax import checkpoint, demos, sharding
+from leafjax import checkpoint, demos, health, sharding
+from leafjax.cli import BadInput
 from leafjax.config import Config
 from leafjax.demos import N_FOLDS, DemoError
 from leafjax.meta import Learner, select_region
@@ -28,7 +29,8 @@ def train_folds(cfg: Config) -> list[int]:
 
 
 def dataset_path(cfg: Config, family) -> Path:
-    return demos.ensure_dataset(family, cfg.data, cfg.data_dir)
+    """The run's dataset: ``cfg.demos`` when given, else the one ``cfg.data`` names (generated on first use)."""
+    return Path(cfg.demos) if cfg.demos else demos.ensure_dataset(family, cfg.data, cfg.data_dir)
 
 
 def training_set(learner: Learner, cfg: Config) -> demos.DemoSet:
@@ -77,6 +79,32 @@ def unstack(tree, n: int):
     return [jax.tree.map(lambda x, i=i: x[i], tree) for i in range(n)]
 
 
+def run_theta(run_dir) -> dict:
+    """The policy parameters theta of ``run_dir``'s latest checkpoint."""
+    cfg = checkpoint.read_config(run_dir)
+    learner = Learner(cfg, make(cfg.data.family))
+    state, _ = checkpoint.restore_latest(checkpoint.manager(run_dir, cfg.keep_checkpoints),
+                                         learner.init_state(cfg.seed))
+    if state is None:
+        raise BadInput(f"{run_dir}: no checkpoint to take theta from (--init-from)")
+    return state.params.theta
+
+
+def initial_state(learner: Learner, cfg: Config):
+    """A fresh state; with ``cfg.init_from`` its theta is that run's (same policy shape required)."""
+    state = learner.init_state(cfg.seed)
+    if not cfg.init_from:
+        return state
+    theta = run_theta(cfg.init_from)
+    shapes = lambda t: jax.tree.map(jnp.shape, t)
+    if jax.tree.structure(theta) != jax.tree.structure(state.params.theta) or shapes(theta) != shapes(
+            state.params.theta):
+        raise BadInput(f"{cfg.init_from}: its policy does not match this run's (hidden={cfg.hidden}, "
+                       f"{learner.family.name} observation/action sizes); --init-from needs the same policy shape")
+    params = state.params.replace(theta=theta)
+    return state.replace(params=params, opt_state=learner.optimizer.init(params))
+
+
 @jax.jit
 def fold_in_seeds(keys: jax.Array, i) -> jax.Array:
     """Iteration ``i``'s key of every seed, ``[S] -> [S]``; jitted, as eager vmap(fold_in) costs ~1 ms
@@ -105,12 +133,13 @@ def jit_train_step(learner: Learner, train_set: demos.DemoSet, mesh=None):
 
 def restore_seeds(learner: Learner, cfgs: list[Config], mgrs):
     """Each seed's state at the newest step that every seed has (fresh states if none)."""
-    fresh = [learner.init_state(c.seed) for c in cfgs]
-    latest = [checkpoint.restore_latest(m, f)[1] for m, f in zip(mgrs, fresh)]
-    if any(step is None for step in latest):
+    fresh = [initial_state(learner, c) for c in cfgs]
+    latest = [checkpoint.restore_latest(m, f) for m, f in zip(mgrs, fresh)]
+    if any(step is None for _, step in latest):
         return fresh, 0
-    step = min(latest)
-    return [checkpoint.restore_latest(m, f, max_step=step)[0] for m, f in zip(mgrs, fresh)], step
+    start = min(step for _, step in latest)
+    return [state if step == start else checkpoint.restore_latest(m, f, max_step=start)[0]
+            for (state, step), m, f in zip(latest, mgrs, fresh)], start
 
 
 def train(cfg: Config, run_dir, quiet: bool = False) -> dict:
@@ -124,16 +153,17 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
     run_dirs = [Path(d) for d in run_dirs]
     family = make(cfg.data.family)
     learner = Learner(cfg, family)
+    train_set = training_set(learner, cfg)  # loaded and validated before anything is written
     for c, d in zip(cfgs, run_dirs):
         checkpoint.write_config(d, c)
-    dataset_path(cfg, family)
     if not learner.method.meta_learned and learner.method.kind != "bc-many":
         if not quiet:
             print(f"{cfg.method} has no meta-training: eval.py trains it on each task's demos")
         return [{} for _ in seeds]
-    train_set = training_set(learner, cfg)
     mgrs = [checkpoint.manager(d, cfg.keep_checkpoints) for d in run_dirs]
     states, start = restore_seeds(learner, cfgs, mgrs)
+    for mgr in mgrs:
+        checkpoint.set_aside_newer(mgr, start)
     if start:  # said even with --quiet: a resumed run must never pass for a fresh one
         print(f"resuming {', '.join(map(str, run_dirs))} from iteration {start}")
     if learner.method.kind == "bc-many":
@@ -158,18 +188,16 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
         for log, m in zip(logs, metrics):
             log.append({"iteration": it + 1, "wall_time": wall, **m})
         bar.set_postfix(success=f"{np.mean([m['train_success'] for m in metrics]):.2f}")
-        bad = sorted({k for m in metrics for k, v in m.items() if not np.isfinite(v)})
-        if bad:
+        bad = {d: health.nonfinite_report(m) for d, m in zip(run_dirs, metrics)}
+        if any(bad.values()):
             for log in logs:
                 log.flush()
-            for mgr in mgrs:
-                mgr.wait_until_finished()
-            raise FloatingPointError(f"non-finite {', '.join(bad)} at iteration {it + 1}; last checkpoint kept")
+            raise FloatingPointError(health.stop_message(bad, it + 1, checkpoint.latest_saved(mgrs[0])))
         if (it + 1) % cfg.checkpoint_every == 0 or it + 1 == cfg.iterations:
-            for mgr, s in zip(mgrs, unstack(state, len(seeds))):
-                checkpoint.save(mgr, s, wait=False)  # written while training goes on; close() waits
-            for log in logs:
+            for log in logs:  # rows first: a kill between the two leaves rows past the checkpoint, dropped on resume
                 log.flush()
+            for mgr, s in zip(mgrs, unstack(state, len(seeds))):
+                checkpoint.save(mgr, s)
     for log in logs:
         log.flush()
     for mgr in mgrs:
