@@ -73,7 +73,8 @@ def train_until(cfg, args, clock: Clock, results: Results) -> dict:
     step = jit_train_step(learner, train_set, mesh)
     state = sharding.replicate(stack([learner.init_state(cfg.seed)]), mesh)
     summary = {"dataset_generated": data["dataset_generated"], "dataset_s": data["dataset_s"], "reached": False,
-               "stopped_by": "iterations"}
+               "stopped_by": "iterations", "first_step_s": None}
+    it = -1
     for it in range(cfg.iterations):
         state, metrics = step(state, fold_in_seeds(state.key, it))
         train_success = float(metrics["train_success"][0])
@@ -132,7 +133,8 @@ def main(argv=None):
     else:
         print(f"held-out success {args.target} NOT reached in {summary['iterations_run']} iterations, "
               f"{summary['wall_s']:.1f} s (stopped by {summary['stopped_by']})")
-    print(f"first step (compile + one step) {summary['first_step_s']:.1f} s; evaluations {summary['eval_s']:.1f} s")
+    print(f"first step (loading, compile and one step) {summary['first_step_s'] or 0:.1f} s; "
+          f"evaluations {summary['eval_s']:.1f} s")
     print("wrote", results.write())
     return 0
 
