@@ -228,13 +228,18 @@ def _fold_arrays(fold: DemoSet) -> dict[str, np.ndarray]:
 
 
 def save(path: Path, family: TaskFamily, cfg: DataConfig, demo_set: DemoSet) -> None:
-    """Writes the dataset folder atomically (a temp folder renamed into place)."""
+    """Writes a generated dataset's folder (see :func:`write`)."""
+    write(path, demo_set, metadata(family, cfg))
+
+
+def write(path: Path, demo_set: DemoSet, meta: dict) -> None:
+    """Writes a dataset folder atomically (a temp folder renamed into place): its 5 folds and ``meta``."""
     path = Path(path)
     tmp = path.with_name(path.name + f".tmp{os.getpid()}")
     tmp.mkdir(parents=True, exist_ok=False)
     for k, fold in enumerate(split_folds(demo_set)):
         np.savez(tmp / f"fold_{k}.npz", **_fold_arrays(fold))
-    (tmp / "metadata.json").write_text(json.dumps(metadata(family, cfg), indent=2))
+    (tmp / "metadata.json").write_text(json.dumps(meta, indent=2))
     tmp.rename(path)
 
 
