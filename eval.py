@@ -22,15 +22,18 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--inner-steps", type=int, default=None,
                    help="inner steps (default: the run's; 0 evaluates theta with no adaptation)")
     p.add_argument("--seed", type=int, default=0, help="seed of the start states (and of BC's init)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar; stdout holds only the JSON line")
     return p
 
 
 def main(argv: list[str]) -> int:
+    from leafjax import progress
     from leafjax.evaluate import evaluate_run
 
     args = parser().parse_args(argv)
+    progress.set_quiet(args.quiet)
     result = evaluate_run(args.run_dir, fold=args.fold, demos_path=args.demos, episodes=args.episodes,
-                          inner_steps=args.inner_steps, seed=args.seed)
+                          inner_steps=args.inner_steps, seed=args.seed, log=(lambda *_: None) if args.quiet else print)
     print(json.dumps(result))
     return 0
 

@@ -12,14 +12,16 @@ from leafjax.cli import BadInput, parse_with_preset, run_main
 def _args(p):
     p.add_argument("--run-dir", help="run directory (created; resumed if it holds a run)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--demos", help="a dataset folder to train on instead of generating one (docs/demos.md)")
 
 
 def main(argv: list[str]) -> int:
-    from leafjax import checkpoint
+    from leafjax import checkpoint, progress
     from leafjax.presets import changed_fields
     from leafjax.trainer import train
 
     args, cfg = parse_with_preset(argv, "train.py", _args)
+    progress.set_quiet(args.quiet)
     if not args.run_dir:
         raise BadInput("--run-dir DIR is required")
     if checkpoint.config_path(args.run_dir).exists():
@@ -28,7 +30,7 @@ def main(argv: list[str]) -> int:
         if diff:
             raise BadInput(f"{args.run_dir} holds a run with a different config ({', '.join(diff)}); "
                            "use a new --run-dir")
-    train(cfg, args.run_dir, quiet=args.quiet)
+    train(cfg, args.run_dir, quiet=args.quiet, demos_path=args.demos)
     return 0
 
 

@@ -28,6 +28,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from leafjax import progress
 from leafjax.config import DataConfig
 from tasks.base import TaskFamily
 
@@ -42,6 +43,7 @@ FLAWS = {
     "mixed": "each demo draws one of the family's flaws",
 }
 _MIXABLE = ("perfect", "biased", "noisy", "truncated", "gesture")
+RECORD_CHUNK = 100  # tasks recorded per jitted call (one compile; the progress bar moves per chunk)
 
 
 class DemoError(ValueError):
@@ -171,10 +173,17 @@ def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
     )
     per_task = jax.vmap(lambda task, f, k: record_demo(family, task, f, k), in_axes=(None, 0, 0))
     record = jax.jit(jax.vmap(per_task))
-    demos, success = record(tasks, flaws, jax.random.split(key_demo, shape))
     perfect_flaw = _single_flaw("perfect", cfg, key_flaw, bias, family.horizon)
     record_perfect = jax.jit(jax.vmap(lambda task, k: record_demo(family, task, perfect_flaw, k)[0]))
-    perfect = record_perfect(tasks, jax.random.split(jax.random.fold_in(key_demo, 1), cfg.n_tasks))
+    args = (tasks, flaws, jax.random.split(key_demo, shape),
+            jax.random.split(jax.random.fold_in(key_demo, 1), cfg.n_tasks))
+
+    def record_tasks(idx):  # tasks idx: their flawed demos, and one perfect demo each
+        task, flaw, key, key_perfect = jax.tree.map(lambda x: x[idx], args)
+        return record(task, flaw, key), record_perfect(task, key_perfect)
+
+    (demos, success), perfect = progress.map_chunks(record_tasks, cfg.n_tasks, RECORD_CHUNK,
+                                                    desc=f"recording {family.name} {cfg.flaw} demos", unit="task")
     return DemoSet(task=tasks, task_id=jnp.arange(cfg.n_tasks), demos=demos, success=success, perfect=perfect)
 
 

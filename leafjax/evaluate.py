@@ -13,9 +13,12 @@ import jax
 import jax.numpy as jnp
 import optax
 
+from leafjax import progress
 from leafjax.demos import Demos, DemoSet
 from leafjax.meta import Learner
 from leafjax.rollout import rollout
+
+EVAL_CHUNK = 50  # episodes per jitted call (one compile for all; the progress bar moves per chunk)
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -66,14 +69,15 @@ def describe_adaptation(learner: Learner, inner_steps: int) -> str:
 
 
 def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int):
-    """``fn(params, seed_key, key, demo_set) -> success [episodes]`` of the adapted, deterministic policy.
+    """``fn(params, seed_key, key, demo_set, ep) -> success [len(ep)]`` of the adapted, deterministic
+    policy in the episodes ``ep`` (indices in ``range(episodes)``).
 
     Episode e is of task e mod N with a start state from ``key``; ``seed_key`` (the run's seed)
     initialises the from-scratch BC policies.  The demos are an argument, not a constant, so one
-    compile serves every dataset of the same shapes (the sweeps).
+    compile serves every dataset of the same shapes (the sweeps); so does ``ep``, so that the
+    episodes can be run in chunks under a progress bar.
     """
     fam = learner.family
-    idx = jnp.arange(episodes) % n_tasks
 
     def one(params, demo_set, i, key_roll, key_init):
         demos = jax.tree.map(lambda x: x[i], demo_set.demos)
@@ -81,10 +85,10 @@ def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int):
         theta = adapted_theta(learner, params, demos, inner_steps, key_init)
         return rollout(fam, learner.policy_mean, theta, task, key_roll, 1, deterministic=True).success[0]
 
-    def run(params, seed_key, key, demo_set):
-        keys_roll = jax.random.split(key, episodes)
-        keys_init = jax.random.split(seed_key, episodes)
-        return jax.vmap(one, (None, None, 0, 0, 0))(params, demo_set, idx, keys_roll, keys_init)
+    def run(params, seed_key, key, demo_set, ep):
+        keys_roll = jax.random.split(key, episodes)[ep]
+        keys_init = jax.random.split(seed_key, episodes)[ep]
+        return jax.vmap(one, (None, None, 0, 0, 0))(params, demo_set, ep % n_tasks, keys_roll, keys_init)
 
     return run
 
@@ -92,13 +96,13 @@ def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int):
 def episode_successes(learner: Learner, params, demo_set: DemoSet, episodes: int, inner_steps: int, key):
     """Success ``[episodes]`` of one run's adapted policies (see :func:`episode_fn`)."""
     fn = episode_fn(learner, demo_set.n_tasks, episodes, inner_steps)
-    return jax.jit(fn)(params, jax.random.PRNGKey(learner.cfg.seed), key, demo_set)
+    return jax.jit(fn)(params, jax.random.PRNGKey(learner.cfg.seed), key, demo_set, jnp.arange(episodes))
 
 
 @functools.cache
 def _seeds_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int, stacked: bool):
     fn = episode_fn(learner, n_tasks, episodes, inner_steps)
-    return jax.jit(jax.vmap(fn, (0 if stacked else None, 0, None, None)))
+    return jax.jit(jax.vmap(fn, (0 if stacked else None, 0, None, None, None)))
 
 
 def summarise(successes) -> dict:
@@ -165,7 +169,9 @@ def evaluate_runs(run_dirs, fold=None, demos_path=None, episodes: int = 200, inn
     demo_set = demos.load_fold(path, fold, family)
     fn = _seeds_fn(learner, demo_set.n_tasks, episodes, inner_steps, params is not None)
     seed_keys = jnp.stack([jax.random.PRNGKey(c.seed) for c in cfgs])
-    successes = fn(params, seed_keys, jax.random.PRNGKey(seed), demo_set)
+    key = jax.random.PRNGKey(seed)
+    successes = progress.map_chunks(lambda ep: fn(params, seed_keys, key, demo_set, ep).T, episodes, EVAL_CHUNK,
+                                    desc=f"evaluating {cfg.method} on {family.name}", unit="episode").T
     return [
         {
             "task": family.name,

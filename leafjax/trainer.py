@@ -27,17 +27,18 @@ def train_folds(cfg: Config) -> list[int]:
     return [k for k in range(N_FOLDS) if k != cfg.heldout_fold]
 
 
-def dataset_path(cfg: Config, family) -> Path:
-    return demos.ensure_dataset(family, cfg.data, cfg.data_dir)
+def dataset_path(cfg: Config, family, demos_path=None) -> Path:
+    """``demos_path`` (a dataset folder given by the user), else the config's, generated on first use."""
+    return Path(demos_path) if demos_path else demos.ensure_dataset(family, cfg.data, cfg.data_dir)
 
 
-def training_set(learner: Learner, cfg: Config) -> demos.DemoSet:
+def training_set(learner: Learner, cfg: Config, demos_path=None) -> demos.DemoSet:
     """The training folds' tasks the method meta-trains on, checked for what it needs."""
     family = learner.family
-    train_set = select_region(demos.load_folds(dataset_path(cfg, family), train_folds(cfg), family),
-                              learner.method.region)
+    path = dataset_path(cfg, family, demos_path)
+    train_set = select_region(demos.load_folds(path, train_folds(cfg), family), learner.method.region)
     if learner.method.kind == "meta-imitation" and not demos.has_perfect_demos(train_set):
-        raise DemoError(f"{dataset_path(cfg, family)}: field 'perfect.obs': meta-imitation needs perfect demos")
+        raise DemoError(f"{path}: field 'perfect.obs': meta-imitation needs perfect demos")
     return train_set
 
 
@@ -87,12 +88,14 @@ def restore_seeds(learner: Learner, cfgs: list[Config], mgrs):
     return [checkpoint.restore_latest(m, f, max_step=step)[0] for m, f in zip(mgrs, fresh)], step
 
 
-def train(cfg: Config, run_dir, quiet: bool = False) -> dict:
-    """Meta-trains ``cfg`` into ``run_dir``, resuming from its latest checkpoint; returns the last metrics."""
-    return train_seeds(cfg, [cfg.seed], [run_dir], quiet)[0]
+def train(cfg: Config, run_dir, quiet: bool = False, demos_path=None) -> dict:
+    """Meta-trains ``cfg`` into ``run_dir``, resuming from its latest checkpoint; returns the last metrics.
+
+    ``demos_path``: a dataset folder to train on instead of the config's generated one."""
+    return train_seeds(cfg, [cfg.seed], [run_dir], quiet, demos_path)[0]
 
 
-def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = False) -> list[dict]:
+def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = False, demos_path=None) -> list[dict]:
     """Trains one config under several seeds at once (a vmapped seed axis), one run dir each."""
     cfgs = [dataclasses.replace(cfg, seed=s) for s in seeds]
     run_dirs = [Path(d) for d in run_dirs]
@@ -100,12 +103,12 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
     learner = Learner(cfg, family)
     for c, d in zip(cfgs, run_dirs):
         checkpoint.write_config(d, c)
-    dataset_path(cfg, family)
+    dataset_path(cfg, family, demos_path)
     if not learner.method.meta_learned and learner.method.kind != "bc-many":
         if not quiet:
             print(f"{cfg.method} has no meta-training: eval.py trains it on each task's demos")
         return [{} for _ in seeds]
-    train_set = training_set(learner, cfg)
+    train_set = training_set(learner, cfg, demos_path)
     mgrs = [checkpoint.manager(d, cfg.keep_checkpoints) for d in run_dirs]
     states, start = restore_seeds(learner, cfgs, mgrs)
     if start:  # said even with --quiet: a resumed run must never pass for a fresh one
