@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import argparse
 import json
-
-from leafjax.cli import run_main
+import os
+import sys
 
 
 def parser() -> argparse.ArgumentParser:
@@ -23,6 +23,10 @@ def parser() -> argparse.ArgumentParser:
                    help="inner steps (default: the run's; 0 evaluates theta with no adaptation)")
     p.add_argument("--seed", type=int, default=0, help="seed of the start states (and of BC's init)")
     p.add_argument("--quiet", action="store_true", help="no progress bar; stdout holds only the JSON line")
+    p.add_argument("--video", default=None, metavar="PATH",
+                   help="also write a video (.gif, or .mp4 with imageio-ffmpeg) of the adapted policy on the fold's "
+                        "first tasks, their demos' paths drawn faintly; rendered offscreen (MUJOCO_GL=egl)")
+    p.add_argument("--video-episodes", type=int, default=3, help="episodes in the video (default 3)")
     return p
 
 
@@ -32,10 +36,32 @@ def main(argv: list[str]) -> int:
 
     args = parser().parse_args(argv)
     progress.set_quiet(args.quiet)
+    if args.video:
+        from leafjax import video
+
+        video.check_path(args.video)
+        try:
+            video.check_offscreen_gl()  # before the evaluation, not after it
+        except video.NoOffscreenGL as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 1
     result = evaluate_run(args.run_dir, fold=args.fold, demos_path=args.demos, episodes=args.episodes,
                           inner_steps=args.inner_steps, seed=args.seed, log=(lambda *_: None) if args.quiet else print)
+    if args.video:
+        result["video"] = video.write_video(args.run_dir, args.video, result["fold"], args.demos, result["inner_steps"],
+                                            args.video_episodes, args.seed)
     print(json.dumps(result))
     return 0
 
+
+def prefer_offscreen_gl(argv: list[str]) -> None:
+    """MuJoCo picks its OpenGL backend when first imported: a video needs an offscreen one, and
+    Mesa's EGL runs on a CPU machine.  Must run before anything imports mujoco."""
+    if any(a == "--video" or a.startswith("--video=") for a in argv):
+        os.environ.setdefault("MUJOCO_GL", "egl")
+
 if __name__ == "__main__":
+    prefer_offscreen_gl(sys.argv[1:])
+    from leafjax.cli import run_main
+
     run_main(main)

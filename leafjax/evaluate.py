@@ -120,6 +120,27 @@ def learner_for(cfg) -> Learner:
     return Learner(cfg, make(cfg.data.family))
 
 
+def restore_params(learner: Learner, run_dirs, cfgs, log=print):
+    """The runs' meta-parameters, stacked on a leading seed axis (None for bc-few: it has none), and
+    the iteration of the checkpoint each came from."""
+    from leafjax import checkpoint
+    from leafjax.cli import BadInput
+    from leafjax.trainer import stack
+
+    if learner.method.kind == "bc-few":
+        return None, [None] * len(run_dirs)
+    states, used = [], []
+    for d, c in zip(run_dirs, cfgs):
+        mgr = checkpoint.manager(d, c.keep_checkpoints)
+        state, step = checkpoint.restore_latest(mgr, learner.init_state(c.seed))
+        if state is None:
+            raise BadInput(f"{d}: no usable checkpoint under checkpoints/")
+        log(f"using checkpoint {mgr.directory / str(step)} (iteration {step})")
+        states.append(state.params)
+        used.append(step)
+    return stack(states), used
+
+
 def evaluate_run(run_dir, **kw) -> dict:
     """eval.py's work: the JSON-ready result of a run on a fold of its (or the given) demos."""
     return evaluate_runs([run_dir], **kw)[0]
@@ -132,7 +153,7 @@ def evaluate_runs(run_dirs, fold=None, demos_path=None, episodes: int = 200, inn
     from leafjax.cli import BadInput
     from leafjax.demos import N_FOLDS
     from leafjax.presets import changed_fields
-    from leafjax.trainer import dataset_path, stack
+    from leafjax.trainer import dataset_path
     from tasks.registry import make
 
     for d in run_dirs:
@@ -153,17 +174,7 @@ def evaluate_runs(run_dirs, fold=None, demos_path=None, episodes: int = 200, inn
     if not 0 <= inner_steps <= cfg.inner_steps and learner.method.meta_learned:
         raise BadInput(f"--inner-steps {inner_steps}: the run meta-learned rates for 0..{cfg.inner_steps} steps")
 
-    params, used = None, [None] * len(run_dirs)
-    if learner.method.kind != "bc-few":
-        states = []
-        for i, (d, c) in enumerate(zip(run_dirs, cfgs)):
-            mgr = checkpoint.manager(d, cfg.keep_checkpoints)
-            state, used[i] = checkpoint.restore_latest(mgr, learner.init_state(c.seed))
-            if state is None:
-                raise BadInput(f"{d}: no usable checkpoint under checkpoints/")
-            log(f"using checkpoint {mgr.directory / str(used[i])} (iteration {used[i]})")
-            states.append(state.params)
-        params = stack(states)
+    params, used = restore_params(learner, run_dirs, cfgs, log)
     path = demos_path or dataset_path(cfg, family)
     meta = demos.read_metadata(path, family)
     demo_set = demos.load_fold(path, fold, family)

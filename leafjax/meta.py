@@ -141,6 +141,10 @@ class Learner:
             thetas = jax.vmap(self.adapt, (None, 0, None))(state.params, demos, cfg.inner_steps)
             roll = lambda theta, task, k: rollout(fam, self.policy_mean, theta, task, k, cfg.envs_per_task)
             traj = jax.vmap(roll)(thetas, tasks, jax.random.split(key_roll, cfg.tasks_per_batch))
+            # one episode per task of theta itself, before adaptation: for the logs only (its own key,
+            # so the training streams are those of a run without it)
+            keys_pre = jax.random.split(jax.random.fold_in(key, 1), cfg.tasks_per_batch)
+            pre = jax.vmap(lambda task, k: rollout(fam, self.policy_mean, state.params.theta, task, k, 1))(tasks, keys_pre)
             batch = MetaBatch(
                 demos=demos, obs=traj.obs, actions=traj.actions, logp_old=traj.logp,
                 advantages=jax.vmap(self.advantages)(traj),
@@ -159,6 +163,7 @@ class Learner:
             alphas = jnp.concatenate([a.ravel() for a in jax.tree.leaves(params.alpha)])
             metrics = {
                 "train_success": traj.success.mean(),
+                "pre_success": pre.success.mean(),
                 "train_return": traj.rewards.sum(1).mean(),
                 "loss_first": loss[0],
                 "loss_last": loss[-1],
@@ -168,6 +173,8 @@ class Learner:
                 "grad_norm": grad_norm.mean(),
                 "alpha_mean": alphas.mean(),
                 "alpha_abs_max": jnp.abs(alphas).max(),
+                "alpha_min": alphas.min(),
+                "alpha_max": alphas.max(),
             }
             new_state = state.replace(params=params, opt_state=opt_state, step=state.step + 1)
             return new_state, metrics

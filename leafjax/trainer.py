@@ -16,9 +16,10 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm import tqdm
 
-from leafjax import checkpoint, demos
+from leafjax import checkpoint, demos, plots
 from leafjax.config import Config
 from leafjax.demos import N_FOLDS, DemoError
+from leafjax.logs import TensorBoardLog
 from leafjax.meta import Learner, select_region
 from tasks.registry import make
 
@@ -120,9 +121,11 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
                 checkpoint.save(mgr, s)
         return [{} for _ in seeds]
     logs = [MetricsLog(d / "metrics.csv", start) for d in run_dirs]
+    boards = [TensorBoardLog(d, start) for d in run_dirs]
     train_step = jax.jit(jax.vmap(learner.make_train_step(train_set)), donate_argnums=0)
     state = stack(states)
     t0 = time.perf_counter() - logs[0].wall_time
+    t_prev = time.perf_counter()
     metrics = [{} for _ in seeds]
     bar = tqdm(range(start, cfg.iterations), initial=start, total=cfg.iterations, disable=quiet,
                desc=f"{cfg.method} {cfg.data.family}-{cfg.data.flaw}", unit="it")
@@ -131,22 +134,30 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
         state, batch_metrics = train_step(state, keys)
         host = jax.device_get(batch_metrics)
         metrics = [{k: float(v[i]) for k, v in host.items()} for i in range(len(seeds))]
-        wall = time.perf_counter() - t0
-        for log, m in zip(logs, metrics):
-            log.append({"iteration": it + 1, "wall_time": wall, **m})
+        now = time.perf_counter()
+        wall, iteration_s, t_prev = now - t0, now - t_prev, now
+        for log, board, m in zip(logs, boards, metrics):
+            row = {"iteration": it + 1, "wall_time": wall, "iteration_s": iteration_s, **m}
+            log.append(row)
+            board.append(row)
         bar.set_postfix(success=f"{np.mean([m['train_success'] for m in metrics]):.2f}")
         bad = sorted({k for m in metrics for k, v in m.items() if not np.isfinite(v)})
         if bad:
-            for log in logs:
+            for log, board in zip(logs, boards):
                 log.flush()
+                board.close()
             raise FloatingPointError(f"non-finite {', '.join(bad)} at iteration {it + 1}; last checkpoint kept")
         if (it + 1) % cfg.checkpoint_every == 0 or it + 1 == cfg.iterations:
             for mgr, s in zip(mgrs, unstack(state, len(seeds))):
                 checkpoint.save(mgr, s)
-            for log in logs:
+            for log, board in zip(logs, boards):
                 log.flush()
-    for log in logs:
+                board.flush()
+    for log, board, d in zip(logs, boards, run_dirs):
         log.flush()
+        board.close()
+        if log.rows:
+            plots.learning_curve(d)
     for mgr in mgrs:
         mgr.close()
     return metrics

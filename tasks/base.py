@@ -59,6 +59,11 @@ def planar_scene(model: str, robot: str, marker_geom: str, marker_z: float, serv
 """
 
 
+def on_plane(xy: jax.Array, z: float) -> jax.Array:
+    """Planar positions ``[..., 2]`` at height ``z``: ``[..., 3]``."""
+    return jnp.concatenate([xy, jnp.full((*xy.shape[:-1], 1), z, xy.dtype)], axis=-1)
+
+
 def mocap_marker(name: str, pos: str, geom: str, rgba: str) -> str:
     """MJCF for a collision-free mocap body that shows a target in renders."""
     return (f'<body name="{name}" mocap="true" pos="{pos}"><geom {geom} rgba="{rgba}" contype="0" '
@@ -105,6 +110,11 @@ class TaskFamily(Env, abc.ABC):
     @abc.abstractmethod
     def expert(self, state: State, task: Task, aim_offset: jax.Array) -> jax.Array:
         """A scripted expert's action.  ``aim_offset`` ([goal_dim]) shifts where it aims."""
+
+    def effector(self, obs: jax.Array) -> jax.Array:
+        """Where the end effector is in observations ``[..., obs]``: world positions ``[..., 3]`` (m).
+        Optional: videos draw a demonstration's path with it (and skip the path without it)."""
+        raise NotImplementedError(f"{self.name} does not say where its end effector is in an observation")
 
     # ---- Brax env API --------------------------------------------------------------------
     def reset_to_task(self, key: jax.Array, task: Task) -> State:

@@ -277,6 +277,10 @@ class GripperFamily(TaskFamily):
         """The grasp centre [3] (the hand's slide joints are world coordinates)."""
         return data.qpos[:3]
 
+    def effector(self, obs: jax.Array) -> jax.Array:
+        """The grasp centre ``[..., 3]``: the observation's first three entries, rescaled."""
+        return obs[..., :3] / OBS_SCALE
+
     def closure(self, data: mjx.Data) -> jax.Array:
         """Mean finger travel from fully open [] (m); ``FINGER_TRAVEL`` is fully closed."""
         return jnp.mean(data.qpos[self._fingers_q])

@@ -15,7 +15,7 @@ import jax.numpy as jnp
 import mujoco
 from mujoco import mjx
 
-from tasks.base import TargetsTask, TaskFamily, planar_scene, velocity_servo
+from tasks.base import TargetsTask, TaskFamily, on_plane, planar_scene, velocity_servo
 
 HALF_WIDTH = 0.2  # m: targets and start positions are uniform in [-0.2, 0.2]^2
 MAX_SPEED = 0.3  # m/s at |action| = 1
@@ -77,6 +77,10 @@ class PointNav(TaskFamily):
 
     def is_success(self, data: mjx.Data, task: PointNavTask) -> jax.Array:
         return self.goal_distance(data, task) < SUCCESS_RADIUS
+
+    def effector(self, obs: jax.Array) -> jax.Array:
+        """The point's position ``[..., 3]``: the observation's first two entries, rescaled."""
+        return on_plane(obs[..., :2] / OBS_SCALE, 0.01)
 
     def expert(self, state, task: PointNavTask, aim_offset: jax.Array) -> jax.Array:
         """P-control on the position error to ``goal + aim_offset``; settles there and halts."""

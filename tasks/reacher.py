@@ -22,7 +22,7 @@ import jax.numpy as jnp
 import mujoco
 from mujoco import mjx
 
-from tasks.base import TargetsTask, TaskFamily, planar_scene, velocity_servo
+from tasks.base import TargetsTask, TaskFamily, on_plane, planar_scene, velocity_servo
 
 LINK_LENGTH = 0.12  # m, both links
 REACH = 2 * LINK_LENGTH
@@ -112,6 +112,10 @@ class Reacher(TaskFamily):
     def fingertip(self, data: mjx.Data) -> jax.Array:
         """The fingertip's planar position ``[2]`` (m)."""
         return data.site_xpos[self._fingertip, :2]
+
+    def effector(self, obs: jax.Array) -> jax.Array:
+        """The fingertip ``[..., 3]``: the first target's position minus the fingertip's delta to it."""
+        return on_plane((obs[..., 6:8] - obs[..., 10:12]) / OBS_SCALE, 0.01)
 
     def observe(self, data: mjx.Data, task: ReacherTask) -> jax.Array:
         deltas = task.targets - self.fingertip(data)

@@ -38,7 +38,8 @@ def _goal_geoms(family: TaskFamily, task: Task) -> tuple[list[int], int]:
     return ids, ids[int(task.goal_idx)]
 
 
-def _camera(family: TaskFamily) -> mujoco.MjvCamera:
+def camera(family: TaskFamily) -> mujoco.MjvCamera:
+    """The family's picture camera: the gripper scenes from the front, above; the planar ones from above."""
     cam = mujoco.MjvCamera()
     if hasattr(family, "n_doors"):  # the gripper scenes: from in front of the table, above it
         cam.lookat[:] = (0.0, 0.05, 0.06)
@@ -49,14 +50,19 @@ def _camera(family: TaskFamily) -> mujoco.MjvCamera:
     return cam
 
 
-def render_task(family: TaskFamily, task: Task, key: jax.Array, steps=(0,), width=480, height=360) -> np.ndarray:
-    """An RGB image [height, width * len(steps), 3]: the episode of ``task`` after each of
-    ``steps`` expert steps (the expert aims without offset)."""
-    model = copy.deepcopy(family.mj_model)  # recoloured for the picture only
+def task_model(family: TaskFamily, task: Task) -> mujoco.MjModel:
+    """A copy of the family's model for pictures of ``task``: the goal object red, the others grey."""
+    model = copy.deepcopy(family.mj_model)
     ids, goal = _goal_geoms(family, task)
     for i in ids:  # keep each geom's alpha (point_nav's targets are see-through)
         model.geom_rgba[i, :3] = GOAL_RGB if i == goal else OTHER_RGB
+    return model
 
+
+def render_task(family: TaskFamily, task: Task, key: jax.Array, steps=(0,), width=480, height=360) -> np.ndarray:
+    """An RGB image [height, width * len(steps), 3]: the episode of ``task`` after each of
+    ``steps`` expert steps (the expert aims without offset)."""
+    model = task_model(family, task)
     zero = jnp.zeros((family.goal_dim,))
     step = jax.jit(lambda s: family.step(s, family.expert(s, task, zero)))
     state = family.reset_to_task(key, task)
@@ -68,7 +74,7 @@ def render_task(family: TaskFamily, task: Task, key: jax.Array, steps=(0,), widt
                 state, t = step(state), t + 1
             data = mjx.get_data(family.mj_model, state.pipeline_state)
             mujoco.mj_forward(model, data)
-            renderer.update_scene(data, camera=_camera(family))
+            renderer.update_scene(data, camera=camera(family))
             panels.append(renderer.render().copy())
     finally:
         renderer.close()

@@ -104,21 +104,20 @@ def last_json(stdout: str) -> dict:
 
 
 @pytest.mark.slow
-def test_own_controller_demos_score_like_the_projects(tmp_path):
-    """README's worked example, small: 100 tasks (20 in the evaluated fold), 60 episodes each side."""
-    from leafjax.config import DataConfig
-    from leafjax.demos import ensure_dataset
+def test_own_controller_demos_score_like_the_projects(tmp_path, biased_demos_100):
+    """README's worked example, small: 100 tasks (20 in the evaluated fold), 60 episodes each side,
+    against the project's demos of the same flaw (10 cm, the checkpoint's bias direction)."""
+    import importlib.util
 
-    r = run("examples/own_controller.py", str(tmp_path / "episodes"), "--tasks", "100")
-    assert r.returncode == 0, r.stderr
+    spec = importlib.util.spec_from_file_location("own_controller", ROOT / "examples/own_controller.py")
+    own_controller = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(own_controller)
+    own_controller.record(tmp_path / "episodes", 100, 4, [-0.0768, -0.0640], 1.0, seed=123)
     r = run("-m", "leafjax.convert", str(tmp_path / "episodes"), str(tmp_path / "mine"), "--family", "point_nav",
             "--flaw", "biased", "--quiet")
     assert r.returncode == 0, r.stderr
-    # the project's demos of the same flaw: the checkpoint's dataset config (dataset seed 0, so the
-    # same 10 cm bias direction), on 100 tasks so that both held-out folds hold 20
-    ours = ensure_dataset(make("point_nav"), DataConfig(flaw="biased", bias=0.10, n_tasks=100), tmp_path / "data")
     results = {}
-    for name, path in (("mine", tmp_path / "mine"), ("ours", ours)):
+    for name, path in (("mine", tmp_path / "mine"), ("ours", biased_demos_100)):
         r = run("eval.py", str(CHECKPOINT), "--demos", str(path), "--episodes", "60", "--quiet")
         assert r.returncode == 0, r.stderr
         results[name] = last_json(r.stdout)

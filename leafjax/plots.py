@@ -1,0 +1,112 @@
+"""Pictures of runs and results: ``python -m leafjax.plots RUN_DIR... | --table1 [JSON]``.
+
+- :func:`learning_curve`: ``RUN_DIR/learning_curve.png`` from its ``metrics.csv``: meta-training
+  success before and after adaptation against the iteration and against wall time.  ``train.py``
+  writes it at the end of every run.
+- :func:`table1_bars`: ``results/table1.png``, the paper's and our success of every method of
+  Table 1, with the 95% interval of the pooled held-out episodes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+from pathlib import Path
+
+CURVES = (("train_success", "after adaptation (sampled actions)"), ("pre_success", "before adaptation (θ alone)"))
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only, no screen needed
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def read_metrics(path) -> dict[str, list[float]]:
+    """``metrics.csv`` as columns of floats (a column's empty cells, from older rows, are skipped)."""
+    with Path(path).open() as f:
+        rows = list(csv.DictReader(f))
+    columns = dict.fromkeys(k for r in rows for k in r)
+    return {k: [float(r[k]) if r.get(k) not in (None, "") else float("nan") for r in rows] for k in columns}
+
+
+def smooth(values: list[float], window: int) -> list[float]:
+    """Trailing moving average over ``window`` values (fewer at the start)."""
+    out, total = [], 0.0
+    for i, v in enumerate(values):
+        total += v - (values[i - window] if i >= window else 0.0)
+        out.append(total / min(i + 1, window))
+    return out
+
+
+def learning_curve(run_dir, out=None) -> Path:
+    """Writes ``run_dir``'s learning curve PNG (default ``run_dir/learning_curve.png``); returns its path."""
+    run_dir = Path(run_dir)
+    m = read_metrics(run_dir / "metrics.csv")
+    out = Path(out) if out else run_dir / "learning_curve.png"
+    window = max(1, len(m["iteration"]) // 20)
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4), sharey=True)
+    for ax, x, xlabel in ((axes[0], m["iteration"], "meta-iteration"), (axes[1], m["wall_time"], "wall time (s)")):
+        for name, label in CURVES:
+            if name in m:  # rows of an older run resumed by this version lack pre_success: skipped
+                xs, ys = zip(*[(a, b) for a, b in zip(x, m[name]) if math.isfinite(b)])
+                line, = ax.plot(xs, smooth(list(ys), window), label=label)
+                ax.plot(xs, ys, color=line.get_color(), alpha=0.2, linewidth=0.8)
+        ax.set_xlabel(xlabel)
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("meta-train success")
+    axes[0].legend(fontsize=8, loc="upper left")
+    fig.suptitle(f"{run_dir.name}: meta-training success (moving average of {window}, raw faint)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def table1_bars(payload: dict, out) -> Path:
+    """A bar chart of Table 1: per family, each method's mean success (ours, with its pooled 95%
+    interval) beside the paper's."""
+    rows = payload["rows"]
+    families = list(dict.fromkeys(r["family"] for r in rows))
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(families), figsize=(4.8 * len(families), 3.8), squeeze=False)
+    for ax, family in zip(axes[0], families):
+        rs = [r for r in rows if r["family"] == family]
+        xs = range(len(rs))
+        ours = [100 * r["mean"] for r in rs]
+        err = [[o - 100 * r["pooled_ci95"][0] for o, r in zip(ours, rs)],
+               [100 * r["pooled_ci95"][1] - o for o, r in zip(ours, rs)]]
+        ax.bar([x - 0.2 for x in xs], [r["paper"] for r in rs], 0.4, label="paper", color="0.75")
+        ax.bar([x + 0.2 for x in xs], ours, 0.4, yerr=err, capsize=3, label="ours (95% CI)", color="tab:blue")
+        ax.set_xticks(list(xs), [r["method"] for r in rs], rotation=30, ha="right", fontsize=8)
+        ax.set_ylim(0, 105)
+        ax.set_title(f"Table 1, {family} (bias 10 cm)", fontsize=9)
+        ax.set_ylabel("held-out success (%)")
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return Path(out)
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("run_dirs", nargs="*", type=Path, help="run directories: write each one's learning_curve.png")
+    p.add_argument("--table1", nargs="?", const=Path("results/table1.json"), type=Path, default=None,
+                   help="write the Table 1 bar chart beside this JSON (default results/table1.json)")
+    args = p.parse_args(argv)
+    for d in args.run_dirs:
+        print(learning_curve(d))
+    if args.table1:
+        print(table1_bars(json.loads(args.table1.read_text()), args.table1.with_suffix(".png")))
+
+
+if __name__ == "__main__":
+    main()
