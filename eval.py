@@ -14,7 +14,10 @@ import sys
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="eval.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    from leafjax.presets import catalogue
+
+    p = argparse.ArgumentParser(prog="eval.py", description=__doc__, epilog=catalogue(),
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run_dir", help="a run directory written by train.py")
     p.add_argument("--fold", type=int, default=None, help="fold to evaluate (default: the run's held-out fold)")
     p.add_argument("--demos", default=None, help="a dataset folder to adapt on instead of the run's own")

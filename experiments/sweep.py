@@ -10,6 +10,7 @@ import csv
 import dataclasses
 
 from experiments.common import RESULTS, aggregate, device, evaluate_seeds, train_method, with_method, write
+from leafjax import progress
 from leafjax.config import DataConfig
 from leafjax.demos import ensure_dataset
 from leafjax.presets import get_preset
@@ -21,15 +22,17 @@ def run_sweep(name: str, preset: str, points: list[tuple[float, DataConfig]], xl
     base = get_preset(preset, iterations=iterations)
     family = make(base.data.family)
     runs = RESULTS / "runs" / preset  # shared by the sweeps of one preset: the second resumes, not retrains
-    leaf_dirs, leaf_wall = train_method(with_method(base, leaf_method), seeds, runs / leaf_method)
-    bc_dirs, _ = train_method(with_method(base, "bc-few"), seeds, runs / "bc-few")
+    quiet = progress.is_quiet()
+    leaf_dirs, leaf_wall = train_method(with_method(base, leaf_method), seeds, runs / leaf_method, quiet=quiet)
+    bc_dirs, _ = train_method(with_method(base, "bc-few"), seeds, runs / "bc-few", quiet=quiet)
     rows = []
-    for x, data in points:
+    bar = progress.bar(points, desc=name, unit="point")
+    for x, data in bar:
         path = ensure_dataset(family, data, base.data_dir)
         for method, dirs in ((leaf_method, leaf_dirs), ("bc-few", bc_dirs)):
             agg = aggregate(evaluate_seeds(dirs, episodes, demos_path=str(path)))
             rows.append({"x": x, "method": method, **agg})
-            print(f"{name} {xlabel}={x:g} {method}: {agg['mean']:.3f} {agg['pooled_ci95']}", flush=True)
+            bar.write(f"{name} {xlabel}={x:g} {method}: {agg['mean']:.3f} {agg['pooled_ci95']}")
     payload = {"device": device(), "preset": preset, "seeds": list(seeds), "episodes_per_seed": episodes,
                "leaf_train_wall_s": round(leaf_wall, 1), "xlabel": xlabel, "rows": rows}
     RESULTS.mkdir(exist_ok=True)
@@ -83,6 +86,8 @@ def sweep_main(name: str, preset: str, field: str, values: list, xlabel: str, do
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--iterations", type=int, default=None, help="override the preset's (smoke tests only)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     args = p.parse_args()
+    progress.set_quiet(args.quiet)
     run_sweep(name, preset, data_points(preset, **{field: values}), xlabel, args.seeds, args.episodes,
               iterations=args.iterations)

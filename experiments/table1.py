@@ -15,6 +15,8 @@ import argparse
 import json
 
 from experiments.common import RESULTS, aggregate, device, evaluate_seeds, fmt_rate, train_method, with_method, write
+from leafjax import progress
+from leafjax.plots import table1_bars
 from leafjax.presets import get_preset
 
 # (row label, method, paper's point_nav %, paper's reacher %)
@@ -34,21 +36,24 @@ def main() -> None:
     p.add_argument("--families", nargs="+", default=["point_nav", "reacher"])
     p.add_argument("--methods", nargs="+", default=[m for _, m, _, _ in ROWS])
     p.add_argument("--iterations", type=int, default=None, help="override the presets' (smoke tests only)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     args = p.parse_args()
+    progress.set_quiet(args.quiet)
     payload = {"seeds": args.seeds, "episodes_per_seed": args.episodes, "rows": previous_rows(args)}
     by_method = {m: (label, pn, re) for label, m, pn, re in ROWS}
-    for family in args.families:
+    rows = progress.bar([(f, m) for f in args.families for m in args.methods], desc="Table 1", unit="row")
+    for family, method in rows:
         base = get_preset(f"{family}-biased", iterations=args.iterations)
-        for method in args.methods:
-            label, paper_pn, paper_re = by_method[method]
-            dirs, wall = train_method(with_method(base, method), args.seeds, RESULTS / "runs" / "table1" / family / method)
-            agg = aggregate(evaluate_seeds(dirs, args.episodes))
-            paper = paper_pn if family == "point_nav" else paper_re
-            payload["rows"].append({"family": family, "row": label, "method": method, "paper": paper,
-                                    "device": device(), "train_wall_s": round(wall, 1),
-                                    "run_dirs": [str(d) for d in dirs], **agg})
-            print(f"{family} {method}: {fmt_rate(agg)} in {wall:.0f} s", flush=True)
-            write_table(payload, args)  # after every row, so an interrupted run keeps what it measured
+        label, paper_pn, paper_re = by_method[method]
+        dirs, wall = train_method(with_method(base, method), args.seeds, RESULTS / "runs" / "table1" / family / method,
+                                  quiet=args.quiet)
+        agg = aggregate(evaluate_seeds(dirs, args.episodes))
+        paper = paper_pn if family == "point_nav" else paper_re
+        payload["rows"].append({"family": family, "row": label, "method": method, "paper": paper,
+                                "device": device(), "train_wall_s": round(wall, 1),
+                                "run_dirs": [str(d) for d in dirs], **agg})
+        rows.write(f"{family} {method}: {fmt_rate(agg)} in {wall:.0f} s")
+        write_table(payload, args)  # after every row, so an interrupted run keeps what it measured
 
 
 def previous_rows(args) -> list[dict]:
@@ -79,6 +84,7 @@ def write_table(payload: dict, args) -> None:
         lines.append(f"| {r['row']} (`{r['method']}`) | {r['family']} | {r['paper']} | {fmt_rate(r)} | "
                      f"{r['train_wall_s']} | {r['device']} |")
     write("table1", payload, "\n".join(lines) + "\n", quiet=True)
+    table1_bars(payload, RESULTS / "table1.png")
 
 
 if __name__ == "__main__":

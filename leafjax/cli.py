@@ -38,18 +38,16 @@ def parse_with_preset(argv: list[str], prog: str, extra: Callable[[argparse.Argu
     import tyro
 
     from leafjax.config import Config
-    from leafjax.methods import METHODS
-    from leafjax.presets import DEFAULT_PRESET, get_preset, table
+    from leafjax.presets import DEFAULT_PRESET, catalogue, get_preset
 
     pre = argparse.ArgumentParser(prog=prog, add_help=False)
     pre.add_argument("--preset", default=DEFAULT_PRESET, help=f"a named config (default {DEFAULT_PRESET})")
     extra(pre)
     known, rest = pre.parse_known_args(argv)
     description = (f"--preset NAME picks a named config (default {DEFAULT_PRESET}); the flags below override "
-                   "its fields. Presets, methods and the other arguments are listed above.")
+                   "its fields. Presets, methods, task families and flaws are listed above.")
     if any(a in ("-h", "--help") for a in argv):
-        methods = "\n".join(f"  {m.name:22} {m.description}" for m in METHODS.values())
         pre.print_help()
-        print(f"\npresets:\n{table()}\n\nmethods:\n{methods}\n")
+        print(f"\n{catalogue()}\n")
     cfg = tyro.cli(Config, default=get_preset(known.preset), args=rest, prog=prog, description=description)
     return known, cfg

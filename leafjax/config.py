@@ -19,7 +19,7 @@ class DataConfig:
     family: str = "point_nav"
     """task family (see `python -m leafjax.presets`)"""
     flaw: str = "biased"
-    """perfect | biased | noisy | truncated | gesture | mixed"""
+    """perfect | biased | noisy | truncated | gesture | mixed (see `python -m leafjax.presets`)"""
     bias: float = 0.10
     """biased: length of the aim offset (m); its direction is drawn once per dataset"""
     action_noise: float = 0.1
@@ -42,7 +42,7 @@ class Config:
 
     data: DataConfig = field(default_factory=DataConfig)
     method: str = "leaf-l2"
-    """see `python train.py --help` for the list"""
+    """the method to train (listed by `python -m leafjax.presets`)"""
     seed: int = 0
     """training seed (initialisation, task batches, rollouts)"""
     iterations: int = 100

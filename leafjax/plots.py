@@ -1,4 +1,4 @@
-"""Pictures of runs and results: ``python -m leafjax.plots RUN_DIR... | --table1 [JSON]``.
+"""Pictures of runs and results: ``python -m leafjax.plots [RUN_DIR...] [--table1 results/table1.json]``.
 
 - :func:`learning_curve`: ``RUN_DIR/learning_curve.png`` from its ``metrics.csv``: meta-training
   success before and after adaptation against the iteration and against wall time.  ``train.py``
@@ -63,7 +63,7 @@ def learning_curve(run_dir, out=None) -> Path:
         ax.grid(alpha=0.3)
     axes[0].set_ylabel("meta-train success")
     axes[0].legend(fontsize=8, loc="upper left")
-    fig.suptitle(f"{run_dir.name}: meta-training success (moving average of {window}, raw faint)", fontsize=9)
+    fig.suptitle(f"{'/'.join(run_dir.resolve().parts[-3:])}: meta-training success (moving average of {window}, raw faint)", fontsize=9)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
@@ -99,8 +99,8 @@ def table1_bars(payload: dict, out) -> Path:
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run_dirs", nargs="*", type=Path, help="run directories: write each one's learning_curve.png")
-    p.add_argument("--table1", nargs="?", const=Path("results/table1.json"), type=Path, default=None,
-                   help="write the Table 1 bar chart beside this JSON (default results/table1.json)")
+    p.add_argument("--table1", type=Path, default=None, metavar="JSON",
+                   help="write the Table 1 bar chart beside this JSON (results/table1.json -> results/table1.png)")
     args = p.parse_args(argv)
     for d in args.run_dirs:
         print(learning_curve(d))

@@ -60,6 +60,25 @@ def table() -> str:
     return "\n".join(rows)
 
 
+def catalogue() -> str:
+    """Every name a command takes, one line each: presets (with the paper row each reproduces),
+    methods, task families and flaws.  ``train.py --help`` and ``eval.py --help`` end with it."""
+    from leafjax.demos import FLAWS
+    from leafjax.methods import METHODS
+    from tasks.registry import FAMILIES
+
+    def block(title: str, items: dict[str, str]) -> str:
+        width = max(map(len, items))
+        return f"{title}:\n" + "\n".join(f"  {name.ljust(width)}  {what}" for name, what in items.items())
+
+    return "\n\n".join([
+        "presets (--preset NAME):\n" + "\n".join("  " + row for row in table().splitlines()),
+        block("methods (--method NAME)", {m.name: m.description for m in METHODS.values()}),
+        block("task families (--data.family NAME)", {name: what for name, (_, what) in FAMILIES.items()}),
+        block("flaws (--data.flaw NAME)", FLAWS),
+    ])
+
+
 def changed_fields(a: Config, b: Config) -> list[str]:
     """Names of the fields where two configs differ (``data.*`` for the dataset's)."""
     out = [f.name for f in dataclasses.fields(Config) if f.name != "data" and getattr(a, f.name) != getattr(b, f.name)]
@@ -68,4 +87,4 @@ def changed_fields(a: Config, b: Config) -> list[str]:
 
 
 if __name__ == "__main__":
-    print(table())
+    print(catalogue())

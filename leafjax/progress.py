@@ -21,6 +21,10 @@ def set_quiet(quiet: bool) -> None:
     _state["quiet"] = bool(quiet)
 
 
+def is_quiet() -> bool:
+    return _state["quiet"]
+
+
 def bar(iterable=None, **kw) -> tqdm:
     """A tqdm bar (on stderr), hidden under ``--quiet``."""
     kw["disable"] = kw.get("disable", False) or _state["quiet"]

@@ -26,7 +26,7 @@ from tasks.base import TaskFamily
 FORMATS = (".gif", ".mp4")
 DEMO_RGBA = (1.0, 0.55, 0.1, 0.35)  # faint orange
 POLICY_RGBA = (0.1, 0.3, 0.9, 0.9)
-PATH_WIDTH = 0.003  # m, capsule radius of the drawn paths
+PATH_WIDTH = 3.0  # pixels, of the drawn paths (lines: capsules cost llvmpipe ~1 ms each per frame)
 HOLD_FRAMES = 5  # the last frame of each episode is repeated, so the outcome can be read
 
 
@@ -87,16 +87,16 @@ def episode_states(family: TaskFamily, policy_mean, theta, task, key: jax.Array)
 
 # ---- drawing ---------------------------------------------------------------------------------
 def add_path(scene: mujoco.MjvScene, points: np.ndarray, rgba, width: float = PATH_WIDTH) -> None:
-    """Appends capsules joining successive ``points`` [n, 3] to ``scene`` (as many as it has room for)."""
+    """Appends lines joining successive ``points`` [n, 3] to ``scene`` (as many as it has room for)."""
     for a, b in zip(points[:-1], points[1:]):
         if scene.ngeom >= scene.maxgeom:
             return
         if np.allclose(a, b):
             continue
         geom = scene.geoms[scene.ngeom]
-        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
+        mujoco.mjv_initGeom(geom, mujoco.mjtGeom.mjGEOM_LINE, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
                             np.asarray(rgba, np.float32))
-        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_CAPSULE, width, a.astype(np.float64), b.astype(np.float64))
+        mujoco.mjv_connector(geom, mujoco.mjtGeom.mjGEOM_LINE, width, a.astype(np.float64), b.astype(np.float64))
         scene.ngeom += 1
 
 

@@ -90,3 +90,33 @@ def test_eval_rejects_bad_fold_and_steps(tiny_run):
                        (["--episodes", "0"], "episodes")):
         r = run("eval.py", str(tiny_run), *args)
         assert r.returncode == 2 and says in r.stderr, r.stderr
+
+
+@pytest.mark.slow
+def test_train_writes_tensorboard_events_and_a_learning_curve(tiny_run):
+    import csv
+
+    import numpy as np
+    from PIL import Image
+
+    from leafjax.logs import read_scalars  # TensorBoard's own event reader
+
+    scalars = read_scalars(tiny_run)
+    rows = list(csv.DictReader((tiny_run / "metrics.csv").open()))  # 3 iterations, 4 once resumed
+    for tag in ("success/post_adaptation", "success/pre_adaptation", "return/meta_train", "loss/outer_last_update",
+                "alpha/mean", "alpha/min", "alpha/max", "time/iteration_s", "time/wall_s"):
+        assert [step for step, _ in scalars[tag]] == [int(r["iteration"]) for r in rows], tag
+    np.testing.assert_allclose([v for _, v in scalars["success/pre_adaptation"]],
+                               [float(r["pre_success"]) for r in rows], atol=1e-6)
+    assert {"alpha_min", "alpha_max", "iteration_s"} <= set(rows[0])
+    with Image.open(tiny_run / "learning_curve.png") as png:
+        assert np.asarray(png.convert("L")).std() > 10
+
+
+@pytest.mark.parametrize("command", [["train.py", "--help"], ["eval.py", "--help"], ["-m", "leafjax.presets"]])
+def test_help_lists_presets_methods_families_and_flaws(command):
+    r = run(*command)
+    assert r.returncode == 0, r.stderr
+    for says in ("point_nav-biased", "Table 1, point_nav", "leaf-metric", "bc-few", "reacher", "door",
+                 "truncated", "gesture"):
+        assert says in r.stdout, says
