@@ -182,8 +182,9 @@ def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
         task, flaw, key, key_perfect = jax.tree.map(lambda x: x[idx], args)
         return record(task, flaw, key), record_perfect(task, key_perfect)
 
-    (demos, success), perfect = progress.map_chunks(record_tasks, cfg.n_tasks, RECORD_CHUNK,
-                                                    desc=f"recording {family.name} {cfg.flaw} demos", unit="task")
+    recorded = progress.map_chunks(record_tasks, cfg.n_tasks, RECORD_CHUNK,
+                                   desc=f"recording {family.name} {cfg.flaw} demos", unit="task")
+    (demos, success), perfect = jax.tree.map(jnp.asarray, recorded)
     return DemoSet(task=tasks, task_id=jnp.arange(cfg.n_tasks), demos=demos, success=success, perfect=perfect)
 
 
