@@ -144,7 +144,8 @@ class Learner:
             # one episode per task of theta itself, before adaptation: for the logs only (its own key,
             # so the training streams are those of a run without it)
             keys_pre = jax.random.split(jax.random.fold_in(key, 1), cfg.tasks_per_batch)
-            pre = jax.vmap(lambda task, k: rollout(fam, self.policy_mean, state.params.theta, task, k, 1))(tasks, keys_pre)
+            roll_theta = lambda task, k: rollout(fam, self.policy_mean, state.params.theta, task, k, 1)
+            pre = jax.vmap(roll_theta)(tasks, keys_pre)
             batch = MetaBatch(
                 demos=demos, obs=traj.obs, actions=traj.actions, logp_old=traj.logp,
                 advantages=jax.vmap(self.advantages)(traj),

@@ -195,7 +195,8 @@ def write_video(run_dir, out, fold: int, demos_path=None, inner_steps: int | Non
     for e in range(min(episodes, demo_set.n_tasks)):
         pick = lambda x, e=e: x[e]
         demos_e, task = jax.tree.map(pick, demo_set.demos), jax.tree.map(pick, demo_set.task)
-        qpos, mocap, obs, success = jax.device_get(episode(demos_e, task, jax.random.fold_in(jax.random.PRNGKey(seed), e)))
+        key = jax.random.fold_in(jax.random.PRNGKey(seed), e)
+        qpos, mocap, obs, success = jax.device_get(episode(demos_e, task, key))
         title = f"{family.name} {cfg.method}  task {e} of fold {fold}"
         frames += render_episode(family, task, qpos, mocap, effector_paths(family, demos_e.obs, demos_e.mask),
                                  effector_paths(family, obs[None], np.ones((1, len(obs)), bool)), title, bool(success))

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from leafjax.convert import Spec, convert
-from leafjax.demos import DemoError, N_FOLDS, load_fold
+from leafjax.demos import N_FOLDS, DemoError, load_fold
 from leafjax.evaluate import wilson_interval
 from tasks.registry import make
 
