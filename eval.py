@@ -63,6 +63,7 @@ def prefer_offscreen_gl(argv: list[str]) -> None:
     if any(a == "--video" or a.startswith("--video=") for a in argv):
         os.environ.setdefault("MUJOCO_GL", "egl")
 
+
 if __name__ == "__main__":
     prefer_offscreen_gl(sys.argv[1:])
     from leafjax.cli import run_main

@@ -127,3 +127,18 @@ def test_own_controller_demos_score_like_the_projects(tmp_path, biased_demos_100
     lo_m, hi_m = wilson_interval(mine["successes"], 60)
     lo_o, hi_o = wilson_interval(ours["successes"], 60)
     assert lo_m <= hi_o and lo_o <= hi_m, (mine["success_rate"], ours["success_rate"])
+
+
+def test_train_demos_uses_the_given_dataset_and_checks_its_family(tmp_path, biased_demos_100):
+    import dataclasses
+
+    from leafjax.meta import Learner
+    from leafjax.presets import get_preset
+    from leafjax.trainer import training_set
+
+    cfg = dataclasses.replace(get_preset("tiny"), data_dir=str(tmp_path / "never"))
+    train_set = training_set(Learner(cfg, make("point_nav")), cfg, demos_path=biased_demos_100)
+    assert train_set.n_tasks == 80 and not (tmp_path / "never").exists()  # folds 0-3, nothing generated
+    reacher_cfg = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, family="reacher"))
+    with pytest.raises(DemoError, match="field 'family': is 'point_nav', expected 'reacher'"):
+        training_set(Learner(reacher_cfg, make("reacher")), reacher_cfg, demos_path=biased_demos_100)
