@@ -89,6 +89,8 @@ def read_episode(file: Path, spec: Spec) -> Episode:
     t = len(obs)
     _check_array(file, "obs", obs, (t, spec.obs_size), "f")
     _check_array(file, "actions", arrays["actions"], (t, spec.action_size), "f")
+    if np.abs(arrays["actions"]).max() > 1.0 + 1e-6:
+        _fail(file, "actions", f"outside the action box [-1, 1] (max |a| {np.abs(arrays['actions']).max():.3g})")
     mask = arrays.get("mask", np.ones(t, bool))
     _check_array(file, "mask", mask, (t,), "b")
     if not mask[0] or (np.diff(mask.astype(np.int8)) > 0).any():

@@ -62,6 +62,7 @@ def test_converts_groups_by_task_pads_and_splits_folds(tmp_path, point_nav):
         ({"obs": np.zeros((50, 11), np.float32)}, "obs"),
         ({"obs": np.zeros((60, 12), np.float32)}, "obs"),
         ({"actions": np.full((50, 2), np.nan, np.float32)}, "actions"),
+        ({"actions": np.full((50, 2), 1.5, np.float32)}, "actions"),
         ({"obs": np.zeros((50, 12), np.int64)}, "obs"),
         ({"mask": np.r_[np.ones(10, bool), np.zeros(5, bool), np.ones(35, bool)]}, "mask"),
         ({"task.targets": np.zeros((3, 2), np.float32)}, "task.targets"),
