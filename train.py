@@ -22,11 +22,12 @@ def check_bookkeeping(cfg) -> None:
 
 
 def main(argv: list[str]) -> int:
-    from leafjax import checkpoint
+    from leafjax import checkpoint, progress
     from leafjax.presets import changed_fields
     from leafjax.trainer import train
 
     args, cfg = parse_with_preset(argv, "train.py", _args)
+    progress.set_quiet(args.quiet)
     if not args.run_dir:
         raise BadInput("--run-dir DIR is required")
     check_bookkeeping(cfg)

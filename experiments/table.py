@@ -1,8 +1,9 @@
 """A paper table: every row (a method, optionally with another flaw) x every family, >= 3 seeds.
 
 Each cell trains its method from the family's preset (seeds as a vmapped axis), evaluates each
-seed on the held-out fold and appends a row to ``results/NAME.md`` / ``.json`` as soon as it is
-measured, so an interrupted run keeps what it measured and a rerun of some cells keeps the rest.
+seed on the held-out fold and appends a row to ``results/NAME.md`` / ``.json`` (and redraws the
+bar chart ``results/NAME.png``, :func:`leafjax.plots.table_bars`) as soon as it is measured, so an
+interrupted run keeps what it measured and a rerun of some cells keeps the rest.
 Run dirs go under ``results/runs/NAME/FAMILY/ROW`` (so ``eval.py`` can re-check any of them).
 """
 
@@ -14,6 +15,8 @@ import json
 from dataclasses import dataclass, field
 
 from experiments.common import RESULTS, aggregate, device, evaluate_seeds, fmt_rate, train_method, write
+from leafjax import progress
+from leafjax.plots import table_bars
 from leafjax.presets import get_preset
 
 
@@ -45,9 +48,10 @@ def cell_config(table: Table, family: str, row: Row, iterations: int | None):
     return cfg if row.flaw is None else dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, flaw=row.flaw))
 
 
-def run_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterations: int | None) -> dict:
+def run_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterations: int | None,
+             quiet: bool = False) -> dict:
     cfg = cell_config(table, family, row, iterations)
-    dirs, wall = train_method(cfg, seeds, RESULTS / "runs" / table.name / family / row.key)
+    dirs, wall = train_method(cfg, seeds, RESULTS / "runs" / table.name / family / row.key, quiet=quiet)
     agg = aggregate(evaluate_seeds(dirs, episodes))
     return {"family": family, "row": row.label, "key": row.key, "method": row.method, "flaw": cfg.data.flaw,
             "paper": row.paper.get(family, "-"), "device": device(), "train_wall_s": round(wall, 1),
@@ -83,6 +87,7 @@ def write_table(table: Table, payload: dict) -> None:
         lines.append(f"| {r['row']} (`{r['method']}`) | {r['family']} | {r.get('flaw', '')} | {r['paper']} | "
                      f"{fmt_rate(r)} | {r['train_wall_s']} | {r['device']} |")
     write(table.name, payload, "\n".join(lines) + "\n", quiet=True)
+    table_bars({**payload, "rows": cells}, RESULTS / f"{table.name}.png", table.title)
 
 
 def main(table: Table, doc: str) -> None:
@@ -93,13 +98,16 @@ def main(table: Table, doc: str) -> None:
     p.add_argument("--rows", nargs="+", default=[r.key for r in table.rows], choices=[r.key for r in table.rows],
                    help="rows by method (method+flaw for a row with other demos)")
     p.add_argument("--iterations", type=int, default=None, help="override the presets' (smoke tests only)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
     args = p.parse_args()
+    progress.set_quiet(args.quiet)
     cells = [(f, table.row(k)) for f in args.families for k in args.rows if f in table.row(k).paper]
     redo = {(f, r.key) for f, r in cells}
-    payload = {"seeds": args.seeds, "episodes_per_seed": args.episodes,
+    payload = {"title": table.title, "seeds": args.seeds, "episodes_per_seed": args.episodes,
                "rows": previous_rows(table, args.seeds, args.episodes, redo)}
-    for family, row in cells:
-        result = run_cell(table, family, row, args.seeds, args.episodes, args.iterations)
+    bar = progress.bar(cells, desc=table.name, unit="row")
+    for family, row in bar:
+        result = run_cell(table, family, row, args.seeds, args.episodes, args.iterations, quiet=args.quiet)
         payload["rows"].append(result)
-        print(f"{family} {row.key}: {fmt_rate(result)} in {result['train_wall_s']:.0f} s", flush=True)
-        write_table(table, payload)
+        bar.write(f"{family} {row.key}: {fmt_rate(result)} in {result['train_wall_s']:.0f} s")
+        write_table(table, payload)  # after every row, so an interrupted run keeps what it measured

@@ -2,7 +2,8 @@
 
 ``python -m experiments.table1 [--seeds 0 1 2] [--episodes 200] [--families point_nav reacher]
 [--rows bc-few ...]`` trains each method from its family's ``*-biased`` preset, evaluates each
-seed on the held-out fold and writes ``results/table1.md`` and ``results/table1.json``.
+seed on the held-out fold and writes ``results/table1.md``, ``results/table1.json`` and the bar
+chart ``results/table1.png``; ``--quiet`` hides the progress bars.
 
 meta-imitation-masked is the paper's "half of the state space" variant: meta-trained only on tasks
 whose goal lies in the left half of the plane (x < 0), evaluated on all held-out tasks.

@@ -2,7 +2,8 @@
 
 ``python -m experiments.table2 [--seeds 0 1 2] [--episodes 200] [--families door pick] [--rows ...]``
 trains each row from its family's ``*-gesture`` preset on the GPU, evaluates each seed on the
-held-out fold and writes ``results/table2.md`` and ``results/table2.json``.  The last row meta-trains
+held-out fold and writes ``results/table2.md``, ``results/table2.json`` and the bar chart
+``results/table2.png``.  The last row meta-trains
 and tests leaf-critic on door with mixed demos (each demo one of perfect, biased, noisy, truncated
 or gesture).
 """

@@ -29,6 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from leafjax import progress
 from leafjax.config import DataConfig
 from tasks.base import TaskFamily
 
@@ -44,6 +45,7 @@ FLAWS = {
 }
 _MIXABLE = ("perfect", "biased", "noisy", "truncated", "gesture")
 SIZE_FIELDS = ("horizon", "obs_size", "action_size")  # metadata fields checked against the family's sizes()
+RECORD_CHUNK = 100  # tasks recorded per jitted call (one compile; the progress bar moves per chunk)
 
 
 class DemoError(ValueError):
@@ -173,10 +175,18 @@ def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
     )
     per_task = jax.vmap(lambda task, f, k: record_demo(family, task, f, k), in_axes=(None, 0, 0))
     record = jax.jit(jax.vmap(per_task))
-    demos, success = record(tasks, flaws, jax.random.split(key_demo, shape))
     perfect_flaw = _single_flaw("perfect", cfg, key_flaw, bias, family.horizon)
     record_perfect = jax.jit(jax.vmap(lambda task, k: record_demo(family, task, perfect_flaw, k)[0]))
-    perfect = record_perfect(tasks, jax.random.split(jax.random.fold_in(key_demo, 1), cfg.n_tasks))
+    args = (tasks, flaws, jax.random.split(key_demo, shape),
+            jax.random.split(jax.random.fold_in(key_demo, 1), cfg.n_tasks))
+
+    def record_tasks(idx):  # tasks idx: their flawed demos, and one perfect demo each
+        task, flaw, key, key_perfect = jax.tree.map(lambda x: x[idx], args)
+        return record(task, flaw, key), record_perfect(task, key_perfect)
+
+    recorded = progress.map_chunks(record_tasks, cfg.n_tasks, RECORD_CHUNK,
+                                   desc=f"recording {family.name} {cfg.flaw} demos", unit="task")
+    (demos, success), perfect = jax.tree.map(jnp.asarray, recorded)
     return DemoSet(task=tasks, task_id=jnp.arange(cfg.n_tasks), demos=demos, success=success, perfect=perfect)
 
 
@@ -228,13 +238,18 @@ def _fold_arrays(fold: DemoSet) -> dict[str, np.ndarray]:
 
 
 def save(path: Path, family: TaskFamily, cfg: DataConfig, demo_set: DemoSet) -> None:
-    """Writes the dataset folder atomically (a temp folder renamed into place)."""
+    """Writes a generated dataset's folder (see :func:`write`)."""
+    write(path, demo_set, metadata(family, cfg))
+
+
+def write(path: Path, demo_set: DemoSet, meta: dict) -> None:
+    """Writes a dataset folder atomically (a temp folder renamed into place): its 5 folds and ``meta``."""
     path = Path(path)
     tmp = path.with_name(path.name + f".tmp{os.getpid()}")
     tmp.mkdir(parents=True, exist_ok=False)
     for k, fold in enumerate(split_folds(demo_set)):
         np.savez(tmp / f"fold_{k}.npz", **_fold_arrays(fold))
-    (tmp / "metadata.json").write_text(json.dumps(metadata(family, cfg), indent=2))
+    (tmp / "metadata.json").write_text(json.dumps(meta, indent=2))
     tmp.rename(path)
 
 

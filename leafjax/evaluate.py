@@ -8,14 +8,18 @@ from __future__ import annotations
 
 import functools
 import math
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import optax
 
+from leafjax import progress
 from leafjax.demos import Demos, DemoSet
 from leafjax.meta import Learner
 from leafjax.rollout import rollout
+
+EVAL_CHUNK = 50  # episodes per jitted call (one compile for all; the progress bar moves per chunk)
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -66,14 +70,15 @@ def describe_adaptation(learner: Learner, inner_steps: int) -> str:
 
 
 def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int):
-    """``fn(params, seed_key, key, demo_set) -> success [episodes]`` of the adapted, deterministic policy.
+    """``fn(params, seed_key, key, demo_set, ep) -> success [len(ep)]`` of the adapted, deterministic
+    policy in the episodes ``ep`` (indices in ``range(episodes)``).
 
     Episode e is of task e mod N with a start state from ``key``; ``seed_key`` (the run's seed)
     initialises the from-scratch BC policies.  The demos are an argument, not a constant, so one
-    compile serves every dataset of the same shapes (the sweeps).
+    compile serves every dataset of the same shapes (the sweeps); so does ``ep``, so that the
+    episodes can be run in chunks under a progress bar.
     """
     fam = learner.family
-    idx = jnp.arange(episodes) % n_tasks
 
     def one(params, demo_set, i, key_roll, key_init):
         demos = jax.tree.map(lambda x: x[i], demo_set.demos)
@@ -81,10 +86,10 @@ def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int):
         theta = adapted_theta(learner, params, demos, inner_steps, key_init)
         return rollout(fam, learner.policy_mean, theta, task, key_roll, 1, deterministic=True).success[0]
 
-    def run(params, seed_key, key, demo_set):
-        keys_roll = jax.random.split(key, episodes)
-        keys_init = jax.random.split(seed_key, episodes)
-        return jax.vmap(one, (None, None, 0, 0, 0))(params, demo_set, idx, keys_roll, keys_init)
+    def run(params, seed_key, key, demo_set, ep):
+        keys_roll = jax.random.split(key, episodes)[ep]
+        keys_init = jax.random.split(seed_key, episodes)[ep]
+        return jax.vmap(one, (None, None, 0, 0, 0))(params, demo_set, ep % n_tasks, keys_roll, keys_init)
 
     return run
 
@@ -92,13 +97,13 @@ def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int):
 def episode_successes(learner: Learner, params, demo_set: DemoSet, episodes: int, inner_steps: int, key):
     """Success ``[episodes]`` of one run's adapted policies (see :func:`episode_fn`)."""
     fn = episode_fn(learner, demo_set.n_tasks, episodes, inner_steps)
-    return jax.jit(fn)(params, jax.random.PRNGKey(learner.cfg.seed), key, demo_set)
+    return jax.jit(fn)(params, jax.random.PRNGKey(learner.cfg.seed), key, demo_set, jnp.arange(episodes))
 
 
 @functools.cache
 def _seeds_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int, stacked: bool):
     fn = episode_fn(learner, n_tasks, episodes, inner_steps)
-    return jax.jit(jax.vmap(fn, (0 if stacked else None, 0, None, None)))
+    return jax.jit(jax.vmap(fn, (0 if stacked else None, 0, None, None, None)))
 
 
 def summarise(successes) -> dict:
@@ -116,6 +121,35 @@ def learner_for(cfg) -> Learner:
     return Learner(cfg, make(cfg.data.family))
 
 
+def restore_params(learner: Learner, run_dirs, cfgs, log=print):
+    """The runs' meta-parameters, stacked on a leading seed axis (None for bc-few: it has none), and
+    the iteration of the checkpoint each came from."""
+    from leafjax import checkpoint
+    from leafjax.cli import BadInput
+    from leafjax.trainer import stack
+
+    if learner.method.kind == "bc-few":
+        return None, [None] * len(run_dirs)
+    states, used = [], []
+    for d, c in zip(run_dirs, cfgs):
+        mgr = checkpoint.manager(d, c.keep_checkpoints)
+        state, step = checkpoint.restore_latest(mgr, learner.init_state(c.seed))
+        if state is None:
+            raise BadInput(f"{d}: no usable checkpoint under checkpoints/")
+        log(f"using checkpoint {mgr.directory / str(step)} (iteration {step})")
+        states.append(state.params)
+        used.append(step)
+    return stack(states), used
+
+
+def eval_dataset(cfg, family, demos_path=None) -> Path:
+    """The dataset an evaluation adapts on: ``demos_path`` when given (eval.py --demos), else the run's
+    own (its ``cfg.demos``, else the one its ``cfg.data`` names)."""
+    from leafjax.trainer import dataset_path
+
+    return Path(demos_path) if demos_path else dataset_path(cfg, family)
+
+
 def evaluate_run(run_dir, **kw) -> dict:
     """eval.py's work: the JSON-ready result of a run on a fold of its (or the given) demos."""
     return evaluate_runs([run_dir], **kw)[0]
@@ -128,7 +162,6 @@ def evaluate_runs(run_dirs, fold=None, demos_path=None, episodes: int = 200, inn
     from leafjax.cli import BadInput
     from leafjax.demos import N_FOLDS
     from leafjax.presets import changed_fields
-    from leafjax.trainer import dataset_path, stack
     from tasks.registry import make
 
     for d in run_dirs:
@@ -149,23 +182,15 @@ def evaluate_runs(run_dirs, fold=None, demos_path=None, episodes: int = 200, inn
     if not 0 <= inner_steps <= cfg.inner_steps and learner.method.meta_learned:
         raise BadInput(f"--inner-steps {inner_steps}: the run meta-learned rates for 0..{cfg.inner_steps} steps")
 
-    params, used = None, [None] * len(run_dirs)
-    if learner.method.kind != "bc-few":
-        states = []
-        for i, (d, c) in enumerate(zip(run_dirs, cfgs)):
-            mgr = checkpoint.manager(d, cfg.keep_checkpoints)
-            state, used[i] = checkpoint.restore_latest(mgr, learner.init_state(c.seed))
-            if state is None:
-                raise BadInput(f"{d}: no usable checkpoint under checkpoints/")
-            log(f"using checkpoint {mgr.directory / str(used[i])} (iteration {used[i]})")
-            states.append(state.params)
-        params = stack(states)
-    path = demos_path or dataset_path(cfg, family)
+    params, used = restore_params(learner, run_dirs, cfgs, log)
+    path = eval_dataset(cfg, family, demos_path)
     meta = demos.read_metadata(path, family)
     demo_set = demos.load_fold(path, fold, family)
     fn = _seeds_fn(learner, demo_set.n_tasks, episodes, inner_steps, params is not None)
     seed_keys = jnp.stack([jax.random.PRNGKey(c.seed) for c in cfgs])
-    successes = fn(params, seed_keys, jax.random.PRNGKey(seed), demo_set)
+    key = jax.random.PRNGKey(seed)
+    successes = progress.map_chunks(lambda ep: fn(params, seed_keys, key, demo_set, ep).T, episodes, EVAL_CHUNK,
+                                    desc=f"evaluating {cfg.method} on {family.name}", unit="episode").T
     return [
         {
             "task": family.name,

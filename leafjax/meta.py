@@ -141,6 +141,11 @@ class Learner:
         roll = lambda theta, task, k: rollout(self.family, self.policy_mean, theta, task, k, cfg.envs_per_task)
         return jax.vmap(roll)(thetas, tasks, jax.random.split(key, cfg.tasks_per_batch))
 
+    def pre_success(self, theta, tasks, key: jax.Array) -> jax.Array:
+        """Success ``[B]`` of one episode per task of theta itself, before adaptation: for the logs only."""
+        roll = lambda task, k: rollout(self.family, self.policy_mean, theta, task, k, 1).success.mean()
+        return jax.vmap(roll)(tasks, jax.random.split(key, self.cfg.tasks_per_batch))
+
     def meta_batch(self, demos: Demos, perfect: Demos, traj: Trajectory) -> MetaBatch:
         """The rollouts with their per-task GAE advantages, ready for the meta-updates."""
         return MetaBatch(demos=demos, obs=traj.obs, actions=traj.actions, logp_old=traj.logp,
@@ -172,10 +177,13 @@ class Learner:
             key_tasks, key_roll = jax.random.split(key)
             tasks, demos, perfect = shard(self.sample_tasks(train_set, key_tasks))
             traj = shard(self.rollout_tasks(self.adapt_tasks(state.params, demos), tasks, key_roll))
+            # its own key, so the training streams are those of a run without it
+            pre = shard(self.pre_success(state.params.theta, tasks, jax.random.fold_in(key, 1)))
             batch = shard(self.meta_batch(demos, perfect, traj))
             (params, opt_state), (loss, aux, grad_norm) = self.meta_updates(state.params, state.opt_state, batch)
             metrics = {
                 "train_success": traj.success.mean(),
+                "pre_success": pre.mean(),
                 "train_return": traj.rewards.sum(1).mean(),
                 "loss_first": loss[0],
                 "loss_last": loss[-1],
@@ -220,12 +228,15 @@ class Learner:
         return fit
 
 
+ALPHA_STATS = ("alpha_mean", "alpha_abs_max", "alpha_min", "alpha_max")
+
+
 def alpha_stats(alpha) -> dict:
-    """Mean and largest |alpha| over every inner rate; zeros without inner steps (plain PPO)."""
-    alphas = jnp.concatenate([a.ravel() for a in jax.tree.leaves(alpha)])
+    """Mean, largest |alpha|, min and max over every inner rate; zeros without inner steps (plain PPO)."""
+    alphas = jnp.concatenate([a.ravel() for a in jax.tree.leaves(alpha)] or [jnp.zeros((0,))])
     if alphas.size == 0:
-        return {"alpha_mean": jnp.zeros(()), "alpha_abs_max": jnp.zeros(())}
-    return {"alpha_mean": alphas.mean(), "alpha_abs_max": jnp.abs(alphas).max()}
+        return dict.fromkeys(ALPHA_STATS, jnp.zeros(()))
+    return dict(zip(ALPHA_STATS, (alphas.mean(), jnp.abs(alphas).max(), alphas.min(), alphas.max())))
 
 
 def select_region(demo_set: DemoSet, region: str) -> DemoSet:

@@ -16,10 +16,11 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm import tqdm
 
-from leafjax import checkpoint, demos, health, sharding
+from leafjax import checkpoint, demos, health, plots, sharding
 from leafjax.cli import BadInput
 from leafjax.config import Config
 from leafjax.demos import N_FOLDS, DemoError
+from leafjax.logs import TensorBoardLog
 from leafjax.meta import Learner, select_region
 from tasks.registry import make
 
@@ -36,11 +37,14 @@ def dataset_path(cfg: Config, family) -> Path:
 def training_set(learner: Learner, cfg: Config) -> demos.DemoSet:
     """The training folds' tasks the method meta-trains on, checked for what it needs."""
     family = learner.family
-    train_set = select_region(demos.load_folds(dataset_path(cfg, family), train_folds(cfg), family),
-                              learner.method.region)
+    path = dataset_path(cfg, family)
+    train_set = select_region(demos.load_folds(path, train_folds(cfg), family), learner.method.region)
     if learner.method.kind == "meta-imitation" and not demos.has_perfect_demos(train_set):
-        raise DemoError(f"{dataset_path(cfg, family)}: field 'perfect.obs': meta-imitation needs perfect demos")
+        raise DemoError(f"{path}: field 'perfect.obs': meta-imitation needs perfect demos")
     return train_set
+
+
+TIMING_COLUMNS = ("wall_time", "iteration_s")  # the metrics.csv columns that differ between identical runs
 
 
 class MetricsLog:
@@ -143,7 +147,9 @@ def restore_seeds(learner: Learner, cfgs: list[Config], mgrs):
 
 
 def train(cfg: Config, run_dir, quiet: bool = False) -> dict:
-    """Meta-trains ``cfg`` into ``run_dir``, resuming from its latest checkpoint; returns the last metrics."""
+    """Meta-trains ``cfg`` into ``run_dir``, resuming from its latest checkpoint; returns the last metrics.
+
+    ``cfg.demos``: a dataset folder to train on instead of the config's generated one."""
     return train_seeds(cfg, [cfg.seed], [run_dir], quiet)[0]
 
 
@@ -176,7 +182,9 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
     mesh = sharding.mesh_for(cfg)
     train_step = jit_train_step(learner, train_set, mesh)
     state = sharding.replicate(stack(states), mesh)
+    boards = [TensorBoardLog(d, start) for d in run_dirs]
     t0 = time.perf_counter() - logs[0].wall_time
+    t_prev = time.perf_counter()
     metrics = [{} for _ in seeds]
     bar = tqdm(range(start, cfg.iterations), initial=start, total=cfg.iterations, disable=quiet,
                desc=f"{cfg.method} {cfg.data.family}-{cfg.data.flaw}", unit="it")
@@ -184,22 +192,31 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
         state, batch_metrics = train_step(state, fold_in_seeds(state.key, it))
         host = jax.device_get(batch_metrics)
         metrics = [{k: float(v[i]) for k, v in host.items()} for i in range(len(seeds))]
-        wall = time.perf_counter() - t0
-        for log, m in zip(logs, metrics):
-            log.append({"iteration": it + 1, "wall_time": wall, **m})
+        now = time.perf_counter()
+        wall, iteration_s, t_prev = now - t0, now - t_prev, now
+        for log, board, m in zip(logs, boards, metrics):
+            row = {"iteration": it + 1, "wall_time": wall, "iteration_s": iteration_s, **m}
+            log.append(row)
+            board.append(row)
         bar.set_postfix(success=f"{np.mean([m['train_success'] for m in metrics]):.2f}")
         bad = {d: health.nonfinite_report(m) for d, m in zip(run_dirs, metrics)}
         if any(bad.values()):
-            for log in logs:
+            for log, board in zip(logs, boards):
                 log.flush()
+                board.close()
             raise FloatingPointError(health.stop_message(bad, it + 1, checkpoint.latest_saved(mgrs[0])))
         if (it + 1) % cfg.checkpoint_every == 0 or it + 1 == cfg.iterations:
             for log in logs:  # rows first: a kill between the two leaves rows past the checkpoint, dropped on resume
                 log.flush()
             for mgr, s in zip(mgrs, unstack(state, len(seeds))):
                 checkpoint.save(mgr, s)
-    for log in logs:
+            for board in boards:
+                board.flush()
+    for log, board, d in zip(logs, boards, run_dirs):
         log.flush()
+        board.close()
+        if log.rows:
+            plots.learning_curve(d)
     for mgr in mgrs:
         mgr.close()
     return metrics

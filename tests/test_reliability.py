@@ -84,9 +84,9 @@ def param_diffs(run_a, run_b) -> dict[str, float]:
 
 
 def metric_rows(run_dir) -> list[dict]:
-    """metrics.csv without its wall-time column."""
+    """metrics.csv without its timing columns."""
     with (Path(run_dir) / "metrics.csv").open() as f:
-        return [{k: v for k, v in row.items() if k != "wall_time"} for row in csv.DictReader(f)]
+        return [{k: v for k, v in row.items() if k not in trainer.TIMING_COLUMNS} for row in csv.DictReader(f)]
 
 
 def snapshot(directory) -> dict[str, tuple[int, bytes]]:

@@ -1,5 +1,6 @@
 """A run stopped and restarted from its checkpoint ends bit-identical to an uninterrupted one."""
 
+import csv
 import dataclasses
 
 import jax
@@ -9,7 +10,7 @@ from compile_log import CompileLog
 
 from leafjax import checkpoint
 from leafjax.meta import Learner
-from leafjax.trainer import train
+from leafjax.trainer import TIMING_COLUMNS, train
 from tasks import make
 
 
@@ -33,7 +34,8 @@ def test_resume_is_bit_identical(tiny_cfg, tmp_path):
     diffs = [float(np.max(np.abs(np.asarray(x) - np.asarray(y)))) for x, y in
              zip(jax.tree.leaves(a), jax.tree.leaves(b))]
     assert max(diffs) == 0.0
-    rows_a = (tmp_path / "straight" / "metrics.csv").read_text().splitlines()
-    rows_b = (tmp_path / "stopped" / "metrics.csv").read_text().splitlines()
-    strip = lambda rows: [r.split(",", 2)[::2] for r in rows]  # drop the wall-time column
-    assert strip(rows_a) == strip(rows_b)
+    def rows(run_dir):  # metrics.csv without its timing columns
+        with (run_dir / "metrics.csv").open() as f:
+            return [{k: v for k, v in r.items() if k not in TIMING_COLUMNS} for r in csv.DictReader(f)]
+
+    assert rows(tmp_path / "straight") == rows(tmp_path / "stopped")
