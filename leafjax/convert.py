@@ -25,18 +25,8 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from leafjax.demos import (
-    N_FOLDS,
-    SCHEMA_VERSION,
-    SIZE_FIELDS,
-    Demos,
-    DemoSet,
-    _check_array,
-    _fail,
-    load_folds,
-    sizes,
-    write,
-)
+from leafjax import progress
+from leafjax.demos import N_FOLDS, Demos, DemoSet, check_array, dataset_metadata, fail, load_folds, sizes, write
 from tasks.base import TaskFamily
 
 
@@ -79,7 +69,7 @@ def _load_npz(file: Path) -> dict[str, np.ndarray]:
         with np.load(file, allow_pickle=False) as z:
             return {k: z[k] for k in z.files}
     except (zipfile.BadZipFile, OSError, ValueError, EOFError) as e:
-        _fail(file, "file", f"not a readable .npz ({e})")
+        fail(file, "file", f"not a readable .npz ({e})")
 
 
 def pad(x: np.ndarray, horizon: int) -> np.ndarray:
@@ -92,32 +82,32 @@ def read_episode(file: Path, spec: Spec) -> Episode:
     arrays = _load_npz(file)
     for name in ("obs", "actions"):
         if name not in arrays:
-            _fail(file, name, "missing")
+            fail(file, name, "missing")
     obs = arrays["obs"]
     horizon = spec.horizon
     if obs.ndim != 2 or not 1 <= len(obs) <= horizon:
-        _fail(file, "obs", f"shape {obs.shape}, expected [t, {spec.obs_size}] with 1 <= t <= {horizon}")
+        fail(file, "obs", f"shape {obs.shape}, expected [t, {spec.obs_size}] with 1 <= t <= {horizon}")
     t = len(obs)
-    _check_array(file, "obs", obs, (t, spec.obs_size), "f")
-    _check_array(file, "actions", arrays["actions"], (t, spec.action_size), "f")
+    check_array(file, "obs", obs, (t, spec.obs_size), "f")
+    check_array(file, "actions", arrays["actions"], (t, spec.action_size), "f")
     if np.abs(arrays["actions"]).max() > 1.0 + 1e-6:
-        _fail(file, "actions", f"outside the action box [-1, 1] (max |a| {np.abs(arrays['actions']).max():.3g})")
+        fail(file, "actions", f"outside the action box [-1, 1] (max |a| {np.abs(arrays['actions']).max():.3g})")
     mask = arrays.get("mask", np.ones(t, bool))
-    _check_array(file, "mask", mask, (t,), "b")
+    check_array(file, "mask", mask, (t,), "b")
     if not mask[0] or (np.diff(mask.astype(np.int8)) > 0).any():
-        _fail(file, "mask", "valid steps must be a prefix starting at step 0")
+        fail(file, "mask", "valid steps must be a prefix starting at step 0")
     unknown = sorted(k for k in arrays if k.startswith("task.") and k[5:] not in spec.task)
     if unknown:
-        _fail(file, unknown[0], f"not a field of {spec.family}'s task (fields: {', '.join(spec.task)})")
+        fail(file, unknown[0], f"not a field of {spec.family}'s task (fields: {', '.join(spec.task)})")
     task = {}
     for name, ref in spec.task.items():
         if f"task.{name}" not in arrays:
-            _fail(file, f"task.{name}", f"missing (shape {list(ref.shape)}, {ref.dtype})")
+            fail(file, f"task.{name}", f"missing (shape {list(ref.shape)}, {ref.dtype})")
         kinds = "iu" if ref.dtype.kind in "iu" else ref.dtype.kind
-        _check_array(file, f"task.{name}", arrays[f"task.{name}"], ref.shape, kinds)
+        check_array(file, f"task.{name}", arrays[f"task.{name}"], ref.shape, kinds)
         task[name] = arrays[f"task.{name}"].astype(ref.dtype)
     success = arrays.get("success", np.zeros((), bool))
-    _check_array(file, "success", success, (), "b")
+    check_array(file, "success", success, (), "b")
     return Episode(file=file, task=task, obs=pad(obs.astype(np.float32), horizon),
                    actions=pad(arrays["actions"].astype(np.float32), horizon), mask=pad(mask, horizon),
                    success=bool(success))
@@ -132,7 +122,7 @@ def group_by_task(episodes: list[Episode]) -> list[list[Episode]]:
     k = len(tasks[0])
     for group in tasks:
         if len(group) != k:
-            _fail(group[0].file, "task", f"this task has {len(group)} episodes but the task of {tasks[0][0].file.name} "
+            fail(group[0].file, "task", f"this task has {len(group)} episodes but the task of {tasks[0][0].file.name} "
                   f"has {k}; every task needs the same number")
     return tasks
 
@@ -152,40 +142,24 @@ def demo_set(tasks: list[list[Episode]], spec: Spec) -> DemoSet:
     )
 
 
-def convert_metadata(spec: Spec, src: Path, tasks: list[list[Episode]], flaw: str, source: str) -> dict:
-    return {
-        "schema_version": SCHEMA_VERSION,
-        "family": spec.family,
-        "flaw": flaw,
-        "expert": source or f"converted from {src}",
-        "seed": None,
-        "n_tasks": len(tasks),
-        "n_demos": len(tasks[0]),
-        **dict(zip(SIZE_FIELDS, (spec.horizon, spec.obs_size, spec.action_size))),
-        "n_folds": N_FOLDS,
-        "converted_from": str(src),
-    }
-
-
 def convert(src: Path, out: Path, family: TaskFamily, flaw: str = "unknown", source: str = "",
             quiet: bool = False) -> dict:
     """Converts ``src``'s episode files into the dataset folder ``out``; returns its metadata."""
-    from tqdm import tqdm
-
     src, out = Path(src), Path(out)
     if not src.is_dir():
-        _fail(src, "SRC_DIR", "not a folder")
+        fail(src, "SRC_DIR", "not a folder")
     if out.exists():
-        _fail(out, "OUT_DIR", "already exists; give a new folder")
+        fail(out, "OUT_DIR", "already exists; give a new folder")
     files = sorted(src.glob("*.npz"))
     if not files:
-        _fail(src, "SRC_DIR", "holds no .npz files")
+        fail(src, "SRC_DIR", "holds no .npz files")
     spec = Spec.of(family)
-    episodes = [read_episode(f, spec) for f in tqdm(files, desc="reading episodes", disable=quiet)]
+    episodes = [read_episode(f, spec) for f in progress.bar(files, desc="reading episodes", disable=quiet)]
     tasks = group_by_task(episodes)
     if len(tasks) < N_FOLDS:
-        _fail(src, "task", f"{len(tasks)} distinct tasks; at least {N_FOLDS} are needed (one per fold)")
-    meta = convert_metadata(spec, src, tasks, flaw, source)
+        fail(src, "task", f"{len(tasks)} distinct tasks; at least {N_FOLDS} are needed (one per fold)")
+    meta = dataset_metadata(family, flaw, source or f"converted from {src}", None, len(tasks), len(tasks[0]),
+                            converted_from=str(src))
     write(out, demo_set(tasks, spec), meta)
     load_folds(out, range(N_FOLDS), family)  # the written folds pass the loader's own checks
     return meta

@@ -208,20 +208,28 @@ def dataset_name(cfg: DataConfig) -> str:
     return f"{cfg.family}-{cfg.flaw}-{digest[:10]}"
 
 
-def metadata(family: TaskFamily, cfg: DataConfig) -> dict:
+def dataset_metadata(family: TaskFamily, flaw: str, expert: str, seed, n_tasks: int, n_demos: int, **extra) -> dict:
+    """``metadata.json`` of a dataset folder, generated or converted; ``extra`` fields are appended."""
     return {
         "schema_version": SCHEMA_VERSION,
         "family": family.name,
-        "flaw": cfg.flaw,
-        "flaw_params": {k: getattr(cfg, k) for k in ("bias", "action_noise", "aim_noise", "steps_left")},
-        "expert": f"tasks.{family.name} scripted expert",
-        "seed": cfg.seed,
-        "n_tasks": cfg.n_tasks,
-        "n_demos": cfg.n_demos,
+        "flaw": flaw,
+        "expert": expert,
+        "seed": seed,
+        "n_tasks": n_tasks,
+        "n_demos": n_demos,
         **dict(zip(SIZE_FIELDS, sizes(family))),
         "n_folds": N_FOLDS,
-        "data_config": dataclasses.asdict(cfg),
+        **extra,
     }
+
+
+def metadata(family: TaskFamily, cfg: DataConfig) -> dict:
+    return dataset_metadata(
+        family, cfg.flaw, f"tasks.{family.name} scripted expert", cfg.seed, cfg.n_tasks, cfg.n_demos,
+        flaw_params={k: getattr(cfg, k) for k in ("bias", "action_noise", "aim_noise", "steps_left")},
+        data_config=dataclasses.asdict(cfg),
+    )
 
 
 def _fold_arrays(fold: DemoSet) -> dict[str, np.ndarray]:
@@ -261,28 +269,28 @@ def ensure_dataset(family: TaskFamily, cfg: DataConfig, data_dir: str | Path) ->
     return path
 
 
-def _fail(file: Path, field: str, why: str):
+def fail(file: Path, field: str, why: str):
     raise DemoError(f"{file}: field '{field}': {why}")
 
 
 def read_metadata(path: Path, family: TaskFamily) -> dict:
     file = Path(path) / "metadata.json"
     if not file.exists():
-        _fail(file, "metadata.json", "file not found")
+        fail(file, "metadata.json", "file not found")
     try:
         meta = json.loads(file.read_text())
     except json.JSONDecodeError as e:
-        _fail(file, "metadata.json", f"not valid JSON ({e})")
+        fail(file, "metadata.json", f"not valid JSON ({e})")
     for key in ("schema_version", "family", "flaw"):
         if key not in meta:
-            _fail(file, key, "missing")
+            fail(file, key, "missing")
     if meta["schema_version"] != SCHEMA_VERSION:
-        _fail(file, "schema_version", f"is {meta['schema_version']!r}, expected {SCHEMA_VERSION}")
+        fail(file, "schema_version", f"is {meta['schema_version']!r}, expected {SCHEMA_VERSION}")
     if meta["family"] != family.name:
-        _fail(file, "family", f"is {meta['family']!r}, expected {family.name!r}")
+        fail(file, "family", f"is {meta['family']!r}, expected {family.name!r}")
     for key, size in zip(SIZE_FIELDS, sizes(family)):
         if key in meta and meta[key] != size:
-            _fail(file, key, f"is {meta[key]!r}, but family {family.name!r} has {size}")
+            fail(file, key, f"is {meta[key]!r}, but family {family.name!r} has {size}")
     return meta
 
 
@@ -292,13 +300,13 @@ def sizes(family: TaskFamily) -> tuple[int, int, int]:
     return family.horizon, family.observation_size, family.action_size
 
 
-def _check_array(file: Path, name: str, x: np.ndarray, shape: tuple, kinds: str) -> None:
+def check_array(file: Path, name: str, x: np.ndarray, shape: tuple, kinds: str) -> None:
     if x.dtype.kind not in kinds:
-        _fail(file, name, f"dtype {x.dtype} (expected kind {kinds!r})")
+        fail(file, name, f"dtype {x.dtype} (expected kind {kinds!r})")
     if x.shape != shape:
-        _fail(file, name, f"shape {x.shape}, expected {shape}")
+        fail(file, name, f"shape {x.shape}, expected {shape}")
     if x.dtype.kind == "f" and not np.isfinite(x).all():
-        _fail(file, name, "contains NaN or inf")
+        fail(file, name, "contains NaN or inf")
 
 
 def load_fold(path: Path, fold: int, family: TaskFamily) -> DemoSet:
@@ -306,40 +314,40 @@ def load_fold(path: Path, fold: int, family: TaskFamily) -> DemoSet:
     read_metadata(path, family)
     file = Path(path) / f"fold_{fold}.npz"
     if not file.exists():
-        _fail(file, f"fold_{fold}", "file not found")
+        fail(file, f"fold_{fold}", "file not found")
     try:
         with np.load(file) as z:
             arrays = {k: z[k] for k in z.files}
     except (zipfile.BadZipFile, OSError, ValueError, EOFError) as e:
-        _fail(file, f"fold_{fold}", f"unreadable ({e})")
+        fail(file, f"fold_{fold}", f"unreadable ({e})")
     for name in ("task_id", "obs", "actions", "mask"):
         if name not in arrays:
-            _fail(file, name, "missing")
+            fail(file, name, "missing")
     obs = arrays["obs"]
     if obs.ndim != 4:
-        _fail(file, "obs", f"shape {obs.shape}, expected [N, K, T, obs]")
+        fail(file, "obs", f"shape {obs.shape}, expected [N, K, T, obs]")
     n, k, t, _ = obs.shape
     if n == 0:
-        _fail(file, "obs", "the fold holds no tasks")
+        fail(file, "obs", "the fold holds no tasks")
     horizon, obs_size, action_size = sizes(family)
-    _check_array(file, "obs", obs, (n, k, horizon, obs_size), "f")
-    _check_array(file, "actions", arrays["actions"], (n, k, horizon, action_size), "f")
-    _check_array(file, "mask", arrays["mask"], (n, k, t), "b")
-    _check_array(file, "task_id", arrays["task_id"], (n,), "iu")
+    check_array(file, "obs", obs, (n, k, horizon, obs_size), "f")
+    check_array(file, "actions", arrays["actions"], (n, k, horizon, action_size), "f")
+    check_array(file, "mask", arrays["mask"], (n, k, t), "b")
+    check_array(file, "task_id", arrays["task_id"], (n,), "iu")
     if "success" in arrays:
-        _check_array(file, "success", arrays["success"], (n, k), "b")
+        check_array(file, "success", arrays["success"], (n, k), "b")
     if not arrays["mask"][..., 0].all():
-        _fail(file, "mask", "a demo has no valid first step")
+        fail(file, "mask", "a demo has no valid first step")
     if (np.diff(arrays["mask"].astype(np.int8), axis=-1) > 0).any():
-        _fail(file, "mask", "valid steps must be a prefix (a truncation), found a gap")
+        fail(file, "mask", "valid steps must be a prefix (a truncation), found a gap")
     template = family.sample_task(jax.random.PRNGKey(0))
     fields = {}
     for f in dataclasses.fields(template):
         name = f"task.{f.name}"
         if name not in arrays:
-            _fail(file, name, "missing")
+            fail(file, name, "missing")
         ref = np.asarray(getattr(template, f.name))
-        _check_array(file, name, arrays[name], (n, *ref.shape), ref.dtype.kind)
+        check_array(file, name, arrays[name], (n, *ref.shape), ref.dtype.kind)
         fields[f.name] = jnp.asarray(arrays[name], ref.dtype)
     success = arrays.get("success", np.zeros((n, k), bool))
     return DemoSet(
@@ -358,8 +366,8 @@ def _perfect_demos(file: Path, arrays: dict, n: int, family: TaskFamily) -> Demo
         return Demos(obs=jnp.zeros((n, t, o)), actions=jnp.zeros((n, t, a)), mask=jnp.zeros((n, t), bool))
     for name, shape, kinds in (("obs", (n, t, o), "f"), ("actions", (n, t, a), "f"), ("mask", (n, t), "b")):
         if f"perfect.{name}" not in arrays:
-            _fail(file, f"perfect.{name}", "missing")
-        _check_array(file, f"perfect.{name}", arrays[f"perfect.{name}"], shape, kinds)
+            fail(file, f"perfect.{name}", "missing")
+        check_array(file, f"perfect.{name}", arrays[f"perfect.{name}"], shape, kinds)
     return Demos(**{k: jnp.asarray(arrays[f"perfect.{k}"]) for k in ("obs", "actions", "mask")})
 
 

@@ -124,19 +124,14 @@ def learner_for(cfg) -> Learner:
 def restore_params(learner: Learner, run_dirs, cfgs, log=print):
     """The runs' meta-parameters, stacked on a leading seed axis (None for bc-few: it has none), and
     the iteration of the checkpoint each came from."""
-    from leafjax import checkpoint
-    from leafjax.cli import BadInput
-    from leafjax.trainer import stack
+    from leafjax.trainer import latest_state, stack
 
     if learner.method.kind == "bc-few":
         return None, [None] * len(run_dirs)
     states, used = [], []
     for d, c in zip(run_dirs, cfgs):
-        mgr = checkpoint.manager(d, c.keep_checkpoints)
-        state, step = checkpoint.restore_latest(mgr, learner.init_state(c.seed))
-        if state is None:
-            raise BadInput(f"{d}: no usable checkpoint under checkpoints/")
-        log(f"using checkpoint {mgr.directory / str(step)} (iteration {step})")
+        state, step = latest_state(learner, d, c)
+        log(f"using checkpoint {Path(d).absolute() / 'checkpoints' / str(step)} (iteration {step})")
         states.append(state.params)
         used.append(step)
     return stack(states), used

@@ -233,7 +233,7 @@ ALPHA_STATS = ("alpha_mean", "alpha_abs_max", "alpha_min", "alpha_max")
 
 def alpha_stats(alpha) -> dict:
     """Mean, largest |alpha|, min and max over every inner rate; zeros without inner steps (plain PPO)."""
-    alphas = jnp.concatenate([a.ravel() for a in jax.tree.leaves(alpha)] or [jnp.zeros((0,))])
+    alphas = jnp.concatenate([jnp.zeros((0,))] + [a.ravel() for a in jax.tree.leaves(alpha)])
     if alphas.size == 0:
         return dict.fromkeys(ALPHA_STATS, jnp.zeros(()))
     return dict(zip(ALPHA_STATS, (alphas.mean(), jnp.abs(alphas).max(), alphas.min(), alphas.max())))

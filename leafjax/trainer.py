@@ -14,9 +14,8 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 import numpy as np
-from tqdm import tqdm
 
-from leafjax import checkpoint, demos, health, plots, sharding
+from leafjax import checkpoint, demos, health, plots, progress, sharding
 from leafjax.cli import BadInput
 from leafjax.config import Config
 from leafjax.demos import N_FOLDS, DemoError
@@ -83,15 +82,19 @@ def unstack(tree, n: int):
     return [jax.tree.map(lambda x, i=i: x[i], tree) for i in range(n)]
 
 
+def latest_state(learner: Learner, run_dir, cfg: Config):
+    """``run_dir``'s newest usable checkpoint as (state, step), for ``learner`` under ``cfg``."""
+    mgr = checkpoint.manager(run_dir, cfg.keep_checkpoints)
+    state, step = checkpoint.restore_latest(mgr, learner.init_state(cfg.seed))
+    if state is None:
+        raise BadInput(f"{run_dir}: no usable checkpoint under checkpoints/")
+    return state, step
+
+
 def run_theta(run_dir) -> dict:
     """The policy parameters theta of ``run_dir``'s latest checkpoint."""
     cfg = checkpoint.read_config(run_dir)
-    learner = Learner(cfg, make(cfg.data.family))
-    state, _ = checkpoint.restore_latest(checkpoint.manager(run_dir, cfg.keep_checkpoints),
-                                         learner.init_state(cfg.seed))
-    if state is None:
-        raise BadInput(f"{run_dir}: no checkpoint to take theta from (--init-from)")
-    return state.params.theta
+    return latest_state(Learner(cfg, make(cfg.data.family)), run_dir, cfg)[0].params.theta
 
 
 def initial_state(learner: Learner, cfg: Config):
@@ -100,9 +103,7 @@ def initial_state(learner: Learner, cfg: Config):
     if not cfg.init_from:
         return state
     theta = run_theta(cfg.init_from)
-    shapes = lambda t: jax.tree.map(jnp.shape, t)
-    if jax.tree.structure(theta) != jax.tree.structure(state.params.theta) or shapes(theta) != shapes(
-            state.params.theta):
+    if jax.tree.map(jnp.shape, theta) != jax.tree.map(jnp.shape, state.params.theta):  # structure and shapes
         raise BadInput(f"{cfg.init_from}: its policy does not match this run's (hidden={cfg.hidden}, "
                        f"{learner.family.name} observation/action sizes); --init-from needs the same policy shape")
     params = state.params.replace(theta=theta)
@@ -186,7 +187,7 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
     t0 = time.perf_counter() - logs[0].wall_time
     t_prev = time.perf_counter()
     metrics = [{} for _ in seeds]
-    bar = tqdm(range(start, cfg.iterations), initial=start, total=cfg.iterations, disable=quiet,
+    bar = progress.bar(range(start, cfg.iterations), initial=start, total=cfg.iterations, disable=quiet,
                desc=f"{cfg.method} {cfg.data.family}-{cfg.data.flaw}", unit="it")
     for it in bar:
         state, batch_metrics = train_step(state, fold_in_seeds(state.key, it))
