@@ -10,14 +10,19 @@ Run dirs go under ``results/runs/NAME/FAMILY/ROW`` (so ``eval.py`` can re-check 
 from __future__ import annotations
 
 import argparse
+import csv
 import dataclasses
 import json
 from dataclasses import dataclass, field
+from pathlib import Path
 
-from experiments.common import RESULTS, aggregate, device, evaluate_seeds, fmt_rate, train_method, write
+from experiments.common import RESULTS, aggregate, device, evaluate_seeds, fmt_rate, seed_dirs, train_method, write
 from leafjax import progress
+from leafjax.methods import get_method
 from leafjax.plots import table_bars
 from leafjax.presets import get_preset
+
+TRAIN_RECORD = "train.json"  # beside a cell's seed run dirs: the training's device and wall time
 
 
 @dataclass(frozen=True)
@@ -48,14 +53,63 @@ def cell_config(table: Table, family: str, row: Row, iterations: int | None):
     return cfg if row.flaw is None else dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, flaw=row.flaw))
 
 
-def run_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterations: int | None,
-             quiet: bool = False) -> dict:
+def cell_root(table: Table, family: str, row: Row) -> Path:
+    return RESULTS / "runs" / table.name / family / row.key
+
+
+def train_cell(table: Table, family: str, row: Row, seeds, iterations: int | None, quiet: bool = False) -> None:
+    """Trains a cell's seeds (resuming their run dirs) and records, in ``train.json`` beside them, on
+    which devices, so that ``--stage eval`` (on another machine, say) can report it.  The record is
+    written first, so a run killed mid-training and resumed later still names both devices."""
     cfg = cell_config(table, family, row, iterations)
-    dirs, wall = train_method(cfg, seeds, RESULTS / "runs" / table.name / family / row.key, quiet=quiet)
-    agg = aggregate(evaluate_seeds(dirs, episodes))
+    root = cell_root(table, family, row)
+    record = read_train_record(root)
+    if record is None or record["seeds"] != list(seeds):
+        record = {"seeds": list(seeds), "devices": []}
+    if device() not in record["devices"]:
+        record["devices"].append(device())
+    write_train_record(root, record)
+    _, wall = train_method(cfg, seeds, root, quiet=quiet)
+    write_train_record(root, {**record, "last_call_wall_s": round(wall, 1)})
+
+
+def read_train_record(root: Path) -> dict | None:
+    path = root / TRAIN_RECORD
+    return json.loads(path.read_text()) if path.exists() else None
+
+
+def write_train_record(root: Path, record: dict) -> None:
+    root.mkdir(parents=True, exist_ok=True)
+    (root / TRAIN_RECORD).write_text(json.dumps(record, indent=2) + "\n")
+
+
+def train_wall(run_dir: Path, record: dict) -> float:
+    """The meta-training loop's wall time over all its calls, compiles included (metrics.csv's last
+    wall_time); for methods without a loop (bc-many's fit, bc-few's nothing), the last call's."""
+    path = Path(run_dir) / "metrics.csv"
+    if path.exists():
+        with path.open() as f:
+            rows = list(csv.DictReader(f))
+        if rows:
+            return round(float(rows[-1]["wall_time"]), 1)
+    return record.get("last_call_wall_s", 0.0)
+
+
+def eval_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterations: int | None) -> dict:
+    """Evaluates a trained cell's seeds on the held-out fold: the table's row."""
+    cfg = cell_config(table, family, row, iterations)
+    root = cell_root(table, family, row)
+    record = read_train_record(root)
+    if record is None or record["seeds"] != list(seeds):
+        raise SystemExit(f"{root}: not trained with seeds {list(seeds)} (run --stage train first)")
+    dirs = seed_dirs(root, seeds)
+    results = evaluate_seeds(dirs, episodes)
+    reached = sorted({r["checkpoint_iteration"] for r in results if r["checkpoint_iteration"] is not None})
     return {"family": family, "row": row.label, "key": row.key, "method": row.method, "flaw": cfg.data.flaw,
-            "paper": row.paper.get(family, "-"), "device": device(), "train_wall_s": round(wall, 1),
-            "run_dirs": [str(d) for d in dirs], **agg}
+            "paper": row.paper.get(family, "-"), "device": " + ".join(record["devices"]), "eval_device": device(),
+            "train_wall_s": train_wall(dirs[0], record),
+            "iterations": cfg.iterations if get_method(cfg.method).meta_learned else None, "checkpoint_iterations": reached,
+            "run_dirs": [str(d) for d in dirs], **aggregate(results)}
 
 
 def previous_rows(table: Table, seeds, episodes: int, redo: set) -> list[dict]:
@@ -69,6 +123,14 @@ def previous_rows(table: Table, seeds, episodes: int, redo: set) -> list[dict]:
     return [r for r in old["rows"] if (r["family"], r.get("key", r["method"])) not in redo]
 
 
+def trained_iterations(row: dict) -> str:
+    """``done/planned`` meta-iterations of a row's checkpoints ('-' without meta-training)."""
+    done = row.get("checkpoint_iterations") or []
+    if not done or not row.get("iterations"):
+        return "-"
+    return "/".join(map(str, ("-".join(map(str, done)) if len(done) > 1 else done[0], row["iterations"])))
+
+
 def write_table(table: Table, payload: dict) -> None:
     lines = [
         f"# {table.title}",
@@ -77,15 +139,15 @@ def write_table(table: Table, payload: dict) -> None:
         "[95% Wilson interval of the pooled episodes] (seeds: 95% t-interval over seeds). "
         "Wall time is the training of all seeds together (one vmapped run), on the device named.",
         "",
-        "| method | family | demos | paper | ours | train wall (s) | device |",
-        "|---|---|---|---|---|---|---|",
+        "| method | family | demos | paper | ours | iterations | train wall (s) | device |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     order = {r.key: i for i, r in enumerate(table.rows)}
     families = list(table.presets)
     cells = sorted(payload["rows"], key=lambda r: (families.index(r["family"]), order.get(r.get("key", r["method"]), 99)))
     for r in cells:
         lines.append(f"| {r['row']} (`{r['method']}`) | {r['family']} | {r.get('flaw', '')} | {r['paper']} | "
-                     f"{fmt_rate(r)} | {r['train_wall_s']} | {r['device']} |")
+                     f"{fmt_rate(r)} | {trained_iterations(r)} | {r['train_wall_s']} | {r['device']} |")
     write(table.name, payload, "\n".join(lines) + "\n", quiet=True)
     table_bars({**payload, "rows": cells}, RESULTS / f"{table.name}.png", table.title)
 
@@ -98,6 +160,9 @@ def main(table: Table, doc: str) -> None:
     p.add_argument("--rows", nargs="+", default=[r.key for r in table.rows], choices=[r.key for r in table.rows],
                    help="rows by method (method+flaw for a row with other demos)")
     p.add_argument("--iterations", type=int, default=None, help="override the presets' (smoke tests only)")
+    p.add_argument("--stage", choices=["all", "train", "eval"], default="all",
+                   help="train: only train the cells (resuming their run dirs), e.g. on the GPU; eval: only evaluate "
+                        "trained cells and write the table, e.g. on a CPU; all: both")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     args = p.parse_args()
     progress.set_quiet(args.quiet)
@@ -105,9 +170,15 @@ def main(table: Table, doc: str) -> None:
     redo = {(f, r.key) for f, r in cells}
     payload = {"title": table.title, "seeds": args.seeds, "episodes_per_seed": args.episodes,
                "rows": previous_rows(table, args.seeds, args.episodes, redo)}
+    if args.stage == "train":
+        for family, row in progress.bar(cells, desc=f"{table.name} (training)", unit="row"):
+            train_cell(table, family, row, args.seeds, args.iterations, quiet=args.quiet)
+        return
     bar = progress.bar(cells, desc=table.name, unit="row")
     for family, row in bar:
-        result = run_cell(table, family, row, args.seeds, args.episodes, args.iterations, quiet=args.quiet)
+        if args.stage == "all":
+            train_cell(table, family, row, args.seeds, args.iterations, quiet=args.quiet)
+        result = eval_cell(table, family, row, args.seeds, args.episodes, args.iterations)
         payload["rows"].append(result)
-        bar.write(f"{family} {row.key}: {fmt_rate(result)} in {result['train_wall_s']:.0f} s")
+        bar.write(f"{family} {row.key}: {fmt_rate(result)} after {result['train_wall_s']:.0f} s of training")
         write_table(table, payload)  # after every row, so an interrupted run keeps what it measured

@@ -22,7 +22,7 @@ from leafjax.config import Config
 from leafjax.demos import Demos, DemoSet
 from leafjax.losses import LOSSES, l2_value
 from leafjax.methods import get_method
-from leafjax.rollout import Trajectory, rollout
+from leafjax.rollout import Trajectory, rollout, rollout_groups
 from tasks.base import TaskFamily
 
 
@@ -135,16 +135,17 @@ class Learner:
         """theta' of every task: policy parameters with a leading axis B."""
         return jax.vmap(self.adapt, (None, 0, None))(params, demos, self.cfg.inner_steps)
 
-    def rollout_tasks(self, thetas, tasks, key: jax.Array) -> Trajectory:
-        """``envs_per_task`` episodes of each task's adapted policy: ``[B, T, E, ...]``."""
+    def rollout_tasks(self, thetas, tasks, key: jax.Array, theta=None):
+        """``envs_per_task`` episodes of each task's adapted policy: ``[B, T, E, ...]``.  With ``theta``
+        (the unadapted policy), also one episode of it per task, stepped in the same scan
+        (:func:`rollout_groups`): ``(adapted, unadapted [B, T, 1, ...])``."""
         cfg = self.cfg
-        roll = lambda theta, task, k: rollout(self.family, self.policy_mean, theta, task, k, cfg.envs_per_task)
+        if theta is None:
+            roll = lambda th, task, k: rollout(self.family, self.policy_mean, th, task, k, cfg.envs_per_task)
+            return jax.vmap(roll)(thetas, tasks, jax.random.split(key, cfg.tasks_per_batch))
+        roll = lambda th, task, k: tuple(rollout_groups(self.family, self.policy_mean, (th, theta), task, k,
+                                                        (cfg.envs_per_task, 1)))
         return jax.vmap(roll)(thetas, tasks, jax.random.split(key, cfg.tasks_per_batch))
-
-    def pre_success(self, theta, tasks, key: jax.Array) -> jax.Array:
-        """Success ``[B]`` of one episode per task of theta itself, before adaptation: for the logs only."""
-        roll = lambda task, k: rollout(self.family, self.policy_mean, theta, task, k, 1).success.mean()
-        return jax.vmap(roll)(tasks, jax.random.split(key, self.cfg.tasks_per_batch))
 
     def meta_batch(self, demos: Demos, perfect: Demos, traj: Trajectory) -> MetaBatch:
         """The rollouts with their per-task GAE advantages, ready for the meta-updates."""
@@ -176,14 +177,14 @@ class Learner:
         def train_step(state: TrainState, key: jax.Array):
             key_tasks, key_roll = jax.random.split(key)
             tasks, demos, perfect = shard(self.sample_tasks(train_set, key_tasks))
-            traj = shard(self.rollout_tasks(self.adapt_tasks(state.params, demos), tasks, key_roll))
-            # its own key, so the training streams are those of a run without it
-            pre = shard(self.pre_success(state.params.theta, tasks, jax.random.fold_in(key, 1)))
+            # theta's own episode of each task (pre-adaptation success, for the logs) rides along
+            traj, pre = shard(self.rollout_tasks(self.adapt_tasks(state.params, demos), tasks, key_roll,
+                                                 theta=state.params.theta))
             batch = shard(self.meta_batch(demos, perfect, traj))
             (params, opt_state), (loss, aux, grad_norm) = self.meta_updates(state.params, state.opt_state, batch)
             metrics = {
                 "train_success": traj.success.mean(),
-                "pre_success": pre.mean(),
+                "pre_success": pre.success.mean(),
                 "train_return": traj.rewards.sum(1).mean(),
                 "loss_first": loss[0],
                 "loss_last": loss[-1],

@@ -1,0 +1,63 @@
+"""The paper-table runner (experiments/table.py): train on one machine, evaluate on another."""
+
+import json
+import sys
+
+import pytest
+
+from experiments import common, table
+from experiments.table import Row, Table
+
+TINY = Table(
+    name="tinytable",
+    title="tiny table",
+    presets={"point_nav": "tiny"},
+    rows=[Row("LeaF, L2 loss", "leaf-l2", {"point_nav": 100}), Row("scratch (few-shot)", "bc-few", {"point_nav": 0})],
+)
+
+
+def run_table(monkeypatch, *args: str) -> None:
+    monkeypatch.setattr(sys, "argv", ["table", "--seeds", "0", "1", "--episodes", "8", "--quiet", *args])
+    table.main(TINY, "tiny table")
+
+
+@pytest.fixture
+def results_dir(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the preset's data/ and results/ are relative
+    results = tmp_path / "results"
+    monkeypatch.setattr(table, "RESULTS", results)
+    monkeypatch.setattr(common, "RESULTS", results)
+    return results
+
+
+@pytest.mark.slow
+def test_train_then_eval_stages(results_dir, monkeypatch):
+    run_table(monkeypatch, "--stage", "train")
+    cell = results_dir / "runs" / "tinytable" / "point_nav" / "leaf-l2"
+    record = json.loads((cell / "train.json").read_text())
+    assert record["seeds"] == [0, 1] and record["devices"] == [common.device()]
+    assert not (results_dir / "tinytable.md").exists()  # training alone writes no table
+    for seed in (0, 1):
+        assert (cell / f"seed{seed}" / "checkpoints" / "3").is_dir()
+
+    run_table(monkeypatch, "--stage", "eval")
+    payload = json.loads((results_dir / "tinytable.json").read_text())
+    rows = {r["key"]: r for r in payload["rows"]}
+    leaf = rows["leaf-l2"]
+    assert leaf["checkpoint_iterations"] == [3] and leaf["iterations"] == 3
+    assert leaf["train_wall_s"] > 0  # metrics.csv's last wall time, compile included
+    assert leaf["seeds"] == 2 and leaf["episodes_per_seed"] == 8
+    assert rows["bc-few"]["iterations"] is None
+    md = (results_dir / "tinytable.md").read_text()
+    assert "| 3/3 |" in md and "| - |" in md
+
+
+def test_eval_of_an_untrained_cell_says_so(results_dir, monkeypatch):
+    with pytest.raises(SystemExit, match="run --stage train first"):
+        run_table(monkeypatch, "--stage", "eval", "--rows", "leaf-l2")
+
+
+def test_trained_iterations_column():
+    assert table.trained_iterations({"checkpoint_iterations": [400], "iterations": 600}) == "400/600"
+    assert table.trained_iterations({"checkpoint_iterations": [390, 400], "iterations": 600}) == "390-400/600"
+    assert table.trained_iterations({"checkpoint_iterations": [None], "iterations": None}) == "-"
