@@ -54,3 +54,17 @@ def test_time_to_success_skips_a_missing_preset(tmp_path, capsys):
     assert time_to_success.main(["--preset", "no-such-preset", "--out", str(out)]) == 0
     assert "SKIPPED" in capsys.readouterr().out
     assert json.loads(out.read_text())["status"] == "preset missing"
+
+
+def test_time_to_success_evaluates_during_training(tmp_path, capsys):
+    """The tiny preset end to end: a held-out evaluation after each iteration, an unreachable target."""
+    out = tmp_path / "t.json"
+    args = ["--preset", "tiny", "--episodes", "4", "--eval-every", "1", "--target", "1.01",
+            "--data-dir", str(tmp_path / "data"), "--out", str(out)]
+    assert time_to_success.main(args) == 0
+    payload = json.loads(out.read_text())
+    rows = payload["rows"]
+    assert [r["iteration"] for r in rows] == [1, 2, 3]
+    assert all(0.0 <= r["heldout_success"] <= 1.0 for r in rows)
+    assert all(a["wall_s"] < b["wall_s"] for a, b in zip(rows, rows[1:]))
+    assert "time_to_target_s" not in json.dumps(payload)  # never reached, so never claimed

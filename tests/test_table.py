@@ -5,8 +5,9 @@ import sys
 
 import pytest
 
-from experiments import common, table
+from experiments import common, ship, table
 from experiments.table import Row, Table
+from leafjax.evaluate import evaluate_runs
 
 TINY = Table(
     name="tinytable",
@@ -50,6 +51,13 @@ def test_train_then_eval_stages(results_dir, monkeypatch):
     assert rows["bc-few"]["iterations"] is None
     md = (results_dir / "tinytable.md").read_text()
     assert "| 3/3 |" in md and "| - |" in md
+
+    # shipped copies (config, metrics, the one checkpoint eval uses) evaluate exactly like the runs
+    assert ship.main([str(cell), str(results_dir / "shipped")]) == 0
+    shipped = results_dir / "shipped" / "seed1"
+    assert sorted(p.name for p in (shipped / "checkpoints").iterdir()) == ["3"]
+    again = evaluate_runs([shipped], episodes=8, log=lambda *_: None)[0]
+    assert again["success_rate"] == leaf["per_seed"][1] and again["checkpoint_iteration"] == 3
 
 
 def test_eval_of_an_untrained_cell_says_so(results_dir, monkeypatch):
