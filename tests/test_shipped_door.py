@@ -1,0 +1,30 @@
+"""The shipped Table 2 door checkpoint (leaf-critic, seed 0) on a CPU: it opens the door its gesture
+demos point at after its 4 meta-learned steps, and none before (theta alone)."""
+
+from pathlib import Path
+
+import pytest
+
+from leafjax.config import DataConfig
+from leafjax.demos import ensure_dataset
+from leafjax.evaluate import evaluate_runs
+from tasks.registry import make
+
+CHECKPOINT = Path(__file__).resolve().parents[1] / "checkpoints/table2/door/leaf-critic/seed0"
+
+
+@pytest.fixture(scope="module")
+def fresh_gesture_demos(tmp_path_factory):
+    """50 new door tasks (dataset seed 1, not the checkpoint's 0): layouts and goals it never saw."""
+    cfg = DataConfig(family="door", flaw="gesture", n_tasks=50, seed=1)
+    return ensure_dataset(make("door"), cfg, tmp_path_factory.mktemp("door_gesture"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("inner_steps, lo, hi", [(4, 0.8, 1.0), (0, 0.0, 0.1)])
+def test_shipped_door_checkpoint_needs_its_adaptation(fresh_gesture_demos, inner_steps, lo, hi):
+    # 0.975 [0.943, 0.989] on its held-out fold (200 episodes); 0.0 with --inner-steps 0
+    result = evaluate_runs([CHECKPOINT], fold=4, demos_path=fresh_gesture_demos, episodes=40,
+                           inner_steps=inner_steps, log=lambda *_: None)[0]
+    assert result["checkpoint_iteration"] == 190 and result["episodes"] == 40
+    assert lo <= result["success_rate"] <= hi, result
