@@ -5,6 +5,8 @@ seed on the held-out fold and appends a row to ``results/NAME.md`` / ``.json`` (
 bar chart ``results/NAME.png``, :func:`leafjax.plots.table_bars`) as soon as it is measured, so an
 interrupted run keeps what it measured and a rerun of some cells keeps the rest.
 Run dirs go under ``results/runs/NAME/FAMILY/ROW`` (so ``eval.py`` can re-check any of them).
+``--stage train`` only trains (resuming, e.g. across 10-minute accelerator calls) and ``--stage
+eval`` only evaluates what was trained and writes the table, so the two can run on different machines.
 """
 
 from __future__ import annotations
