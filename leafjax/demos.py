@@ -21,6 +21,7 @@ import functools
 import hashlib
 import json
 import os
+import shutil
 import zipfile
 from pathlib import Path
 
@@ -258,14 +259,24 @@ def write(path: Path, demo_set: DemoSet, meta: dict) -> None:
     for k, fold in enumerate(split_folds(demo_set)):
         np.savez(tmp / f"fold_{k}.npz", **_fold_arrays(fold))
     (tmp / "metadata.json").write_text(json.dumps(meta, indent=2))
-    tmp.rename(path)
+    try:
+        tmp.rename(path)
+    except OSError:  # e.g. ``path`` exists and is not empty: leave no temp folder behind
+        shutil.rmtree(tmp)
+        raise
 
 
 def ensure_dataset(family: TaskFamily, cfg: DataConfig, data_dir: str | Path) -> Path:
     """The dataset folder for ``cfg`` under ``data_dir``, generated on first use."""
     path = Path(data_dir) / dataset_name(cfg)
     if not (path / "metadata.json").exists():
-        save(path, family, cfg, generate(family, cfg))
+        try:
+            save(path, family, cfg, generate(family, cfg))
+        except OSError:
+            if not (path / "metadata.json").exists():
+                raise
+            # another process (a run started beside this one) wrote the same dataset first;
+            # generation is deterministic in ``cfg``, so its copy is this one
     return path
 
 

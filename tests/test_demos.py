@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+import shutil
 
 import jax
 import jax.numpy as jnp
@@ -155,3 +156,21 @@ def test_loader_checks_metadata(dataset, family, tmp_path, key, value):
 def test_dataset_name_changes_with_flaw_parameters():
     assert demos.dataset_name(small("biased")) != demos.dataset_name(small("biased", bias=0.05))
     assert demos.dataset_name(small("biased")) == demos.dataset_name(small("biased"))
+
+
+def test_two_runs_generating_the_same_dataset_at_once(tmp_path, monkeypatch):
+    """A second process that finishes generating after the first wrote the dataset uses the first's
+    copy (found: two train.py runs of one preset started together crashed on the rename)."""
+    family, cfg = make("point_nav"), DataConfig(n_tasks=10)
+    first = demos.ensure_dataset(family, cfg, tmp_path / "first")
+    real_generate = demos.generate
+
+    def generate_while_another_finishes(family, cfg):
+        result = real_generate(family, cfg)
+        shutil.copytree(first, tmp_path / "shared" / first.name)  # the other process wins the race
+        return result
+
+    monkeypatch.setattr(demos, "generate", generate_while_another_finishes)
+    path = demos.ensure_dataset(family, cfg, tmp_path / "shared")
+    assert path == tmp_path / "shared" / first.name and (path / "metadata.json").exists()
+    assert [p.name for p in (tmp_path / "shared").iterdir()] == [first.name]  # no temp folder left
