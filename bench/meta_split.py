@@ -56,7 +56,7 @@ def measure(name: str, learner: Learner, train_set, repeats: int, results: Resul
         return value
 
     thetas = run("adapt", learner.adapt_tasks, state.params, demos)
-    traj = run("rollout", learner.rollout_tasks, thetas, tasks, key_roll)
+    traj, _ = run("rollout", learner.rollout_tasks, thetas, state.params.theta, tasks, key_roll)  # as the step
     batch = run("gae", learner.meta_batch, demos, perfect, traj)
     run("updates", learner.meta_updates, state.params, state.opt_state, batch)
     n_steps = env_steps(learner.cfg, learner.family)

@@ -22,7 +22,7 @@ from leafjax.config import Config
 from leafjax.demos import Demos, DemoSet
 from leafjax.losses import LOSSES, l2_value
 from leafjax.methods import get_method
-from leafjax.rollout import Trajectory, rollout, rollout_groups
+from leafjax.rollout import Trajectory, rollout_groups
 from tasks.base import TaskFamily
 
 
@@ -135,14 +135,11 @@ class Learner:
         """theta' of every task: policy parameters with a leading axis B."""
         return jax.vmap(self.adapt, (None, 0, None))(params, demos, self.cfg.inner_steps)
 
-    def rollout_tasks(self, thetas, tasks, key: jax.Array, theta=None):
-        """``envs_per_task`` episodes of each task's adapted policy: ``[B, T, E, ...]``.  With ``theta``
-        (the unadapted policy), also one episode of it per task, stepped in the same scan
-        (:func:`rollout_groups`): ``(adapted, unadapted [B, T, 1, ...])``."""
+    def rollout_tasks(self, thetas, theta, tasks, key: jax.Array):
+        """``envs_per_task`` episodes of each task's adapted policy ``[B, T, E, ...]`` and one of the
+        unadapted ``theta`` ``[B, T, 1, ...]`` (pre-adaptation success, for the logs), stepped in one
+        scan (:func:`rollout_groups`)."""
         cfg = self.cfg
-        if theta is None:
-            roll = lambda th, task, k: rollout(self.family, self.policy_mean, th, task, k, cfg.envs_per_task)
-            return jax.vmap(roll)(thetas, tasks, jax.random.split(key, cfg.tasks_per_batch))
         roll = lambda th, task, k: tuple(rollout_groups(self.family, self.policy_mean, (th, theta), task, k,
                                                         (cfg.envs_per_task, 1)))
         return jax.vmap(roll)(thetas, tasks, jax.random.split(key, cfg.tasks_per_batch))
@@ -177,9 +174,8 @@ class Learner:
         def train_step(state: TrainState, key: jax.Array):
             key_tasks, key_roll = jax.random.split(key)
             tasks, demos, perfect = shard(self.sample_tasks(train_set, key_tasks))
-            # theta's own episode of each task (pre-adaptation success, for the logs) rides along
-            traj, pre = shard(self.rollout_tasks(self.adapt_tasks(state.params, demos), tasks, key_roll,
-                                                 theta=state.params.theta))
+            traj, pre = shard(self.rollout_tasks(self.adapt_tasks(state.params, demos), state.params.theta, tasks,
+                                                 key_roll))
             batch = shard(self.meta_batch(demos, perfect, traj))
             (params, opt_state), (loss, aux, grad_norm) = self.meta_updates(state.params, state.opt_state, batch)
             metrics = {
