@@ -33,6 +33,7 @@ class Row:
     method: str
     paper: dict  # family -> the paper's success rate in % (families absent: not in the paper)
     flaw: str | None = None  # another flaw than the preset's (e.g. "mixed" demos)
+    init_from: dict = field(default_factory=dict)  # family -> the row (key) whose theta starts each seed
 
     @property
     def key(self) -> str:
@@ -52,6 +53,9 @@ class Table:
 
 def cell_config(table: Table, family: str, row: Row, iterations: int | None):
     cfg = dataclasses.replace(get_preset(table.presets[family], iterations=iterations), method=row.method)
+    if family in row.init_from:  # seed s starts from seed s of that row's cell (trained first: rows go in order)
+        source = cell_root(table, family, table.row(row.init_from[family])) / "seed{seed}"
+        cfg = dataclasses.replace(cfg, init_from=str(source))
     return cfg if row.flaw is None else dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, flaw=row.flaw))
 
 
@@ -108,7 +112,7 @@ def eval_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterati
     results = evaluate_seeds(dirs, episodes)
     reached = sorted({r["checkpoint_iteration"] for r in results if r["checkpoint_iteration"] is not None})
     return {"family": family, "row": row.label, "key": row.key, "method": row.method, "flaw": cfg.data.flaw,
-            "paper": row.paper.get(family, "-"), "device": " + ".join(record["devices"]), "eval_device": device(),
+            "paper": row.paper.get(family, "-"), "init_from": row.init_from.get(family), "device": " + ".join(record["devices"]), "eval_device": device(),
             "train_wall_s": train_wall(dirs[0], record),
             "iterations": cfg.iterations if get_method(cfg.method).meta_learned else None, "checkpoint_iterations": reached,
             "run_dirs": [str(d) for d in dirs], **aggregate(results)}
@@ -148,7 +152,8 @@ def write_table(table: Table, payload: dict) -> None:
     families = list(table.presets)
     cells = sorted(payload["rows"], key=lambda r: (families.index(r["family"]), order.get(r.get("key", r["method"]), 99)))
     for r in cells:
-        lines.append(f"| {r['row']} (`{r['method']}`) | {r['family']} | {r.get('flaw', '')} | {r['paper']} | "
+        init = f", θ from `{r['init_from']}`" if r.get("init_from") else ""
+        lines.append(f"| {r['row']} (`{r['method']}`{init}) | {r['family']} | {r.get('flaw', '')} | {r['paper']} | "
                      f"{fmt_rate(r)} | {trained_iterations(r)} | {r['train_wall_s']} | {r['device']} |")
     write(table.name, payload, "\n".join(lines) + "\n", quiet=True)
     table_bars({**payload, "rows": cells}, RESULTS / f"{table.name}.png", table.title)

@@ -5,7 +5,8 @@ trains each row from its family's ``*-gesture`` preset on the GPU, evaluates eac
 held-out fold and writes ``results/table2.md``, ``results/table2.json`` and the bar chart
 ``results/table2.png``.  The last row meta-trains
 and tests leaf-critic on door with mixed demos (each demo one of perfect, biased, noisy, truncated
-or gesture).
+or gesture).  On pick the LeaF rows start theta from the meta-imitation row's run of the same seed
+(``--init-from``), as the paper did for picking; alpha and phi start fresh.
 """
 
 from experiments.table import Row, Table, main
@@ -19,8 +20,8 @@ TABLE2 = Table(
         Row("learning from scratch (many)", "bc-many", {"door": 0, "pick": 0}),
         Row("meta-imitation", "meta-imitation", {"door": 14, "pick": 0}),
         Row("LeaF, L2 loss", "leaf-l2", {"door": 0, "pick": 0}),
-        Row("LeaF, learned metric", "leaf-metric", {"door": 100, "pick": 100}),
-        Row("LeaF, learned critic", "leaf-critic", {"door": 100, "pick": 100}),
+        Row("LeaF, learned metric", "leaf-metric", {"door": 100, "pick": 100}, init_from={"pick": "meta-imitation"}),
+        Row("LeaF, learned critic", "leaf-critic", {"door": 100, "pick": 100}, init_from={"pick": "meta-imitation"}),
         Row("LeaF, learned critic, mixed demos", "leaf-critic", {"door": 100}, flaw="mixed"),
     ],
 )

@@ -62,7 +62,8 @@ class Config:
 
     init_from: str = ""
     """a run directory whose latest theta starts this run (e.g. a meta-imitation run, which the
-    paper found shortens meta-training on picking); alpha, phi and the optimiser start fresh"""
+    paper found shortens meta-training on picking); alpha, phi and the optimiser start fresh.
+    ``{seed}`` in it is replaced by the run's seed (one source run per seed)"""
 
     # inner loop (the learned imitation procedure)
     inner_steps: int = 4

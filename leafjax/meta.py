@@ -101,12 +101,12 @@ class Learner:
 
         def per_task(demos, obs, actions, logp_old, adv):
             theta = self.adapt(params, demos, cfg.inner_steps)
-            logp = networks.gaussian_log_prob(self.policy_mean(theta, obs), theta["log_std"], actions)
+            logp = networks.gaussian_log_prob(self.policy_mean(theta, obs), networks.log_std(theta), actions)
             surrogate = ppo.clipped_surrogate(logp, logp_old, adv, cfg.ppo_clip)
             ratio = jnp.exp(logp - logp_old)
             return (
                 surrogate,
-                networks.gaussian_entropy(theta["log_std"]),
+                networks.gaussian_entropy(networks.log_std(theta)),
                 jnp.mean(logp_old - logp),
                 jnp.mean(jnp.abs(ratio - 1.0) > cfg.ppo_clip),
             )
@@ -135,13 +135,20 @@ class Learner:
         """theta' of every task: policy parameters with a leading axis B."""
         return jax.vmap(self.adapt, (None, 0, None))(params, demos, self.cfg.inner_steps)
 
+    @property
+    def rollout_envs(self) -> int:
+        """Episodes of each task's adapted policy per iteration: ``envs_per_task``, but one for
+        meta-imitation, whose outer objective (cloning a perfect demo) uses no rollout: its episodes
+        only feed the success log, so more would cost time and change nothing it learns."""
+        return 1 if self.method.kind == "meta-imitation" else self.cfg.envs_per_task
+
     def rollout_tasks(self, thetas, theta, tasks, key: jax.Array):
-        """``envs_per_task`` episodes of each task's adapted policy ``[B, T, E, ...]`` and one of the
+        """``rollout_envs`` episodes of each task's adapted policy ``[B, T, E, ...]`` and one of the
         unadapted ``theta`` ``[B, T, 1, ...]`` (pre-adaptation success, for the logs), stepped in one
         scan (:func:`rollout_groups`)."""
         cfg = self.cfg
         roll = lambda th, task, k: tuple(rollout_groups(self.family, self.policy_mean, (th, theta), task, k,
-                                                        (cfg.envs_per_task, 1)))
+                                                        (self.rollout_envs, 1)))
         return jax.vmap(roll)(thetas, tasks, jax.random.split(key, cfg.tasks_per_batch))
 
     def meta_batch(self, demos: Demos, perfect: Demos, traj: Trajectory) -> MetaBatch:

@@ -1,7 +1,8 @@
 """The Gaussian MLP policy as pure functions over a plain parameter pytree.
 
 ``theta = {"mlp": flax params, "log_std": [act]}``: the mean is a tanh MLP of the observation
-and the standard deviation is state independent.
+and the standard deviation is state independent, ``exp(log_std(theta))`` with the log-std clipped
+to ``LOG_STD_BOUNDS``.
 """
 
 from __future__ import annotations
@@ -36,6 +37,17 @@ def policy_module(act_size: int, hidden: Sequence[int], mean_init_scale: float) 
 def init_policy(key, obs_size: int, act_size: int, hidden, mean_init_scale: float, init_log_std: float):
     mlp = policy_module(act_size, hidden, mean_init_scale).init(key, jnp.zeros((obs_size,)))
     return {"mlp": mlp, "log_std": jnp.full((act_size,), init_log_std, jnp.float32)}
+
+
+# Actions live in [-1, 1], so a standard deviation above 1 only saturates them: past it, more noise
+# explores nothing new.  Unbounded, door-gesture leaf-metric seed 0 drifted to log-std ~2.2 (entropy
+# 14) with no success in 330 iterations.  The clip's gradient is zero outside, so the bound holds.
+LOG_STD_BOUNDS = (-5.0, 0.0)
+
+
+def log_std(theta) -> jax.Array:
+    """The policy's log-std ``[act]``, clipped to ``LOG_STD_BOUNDS``: use this, never ``theta["log_std"]``."""
+    return jnp.clip(theta["log_std"], *LOG_STD_BOUNDS)
 
 
 def make_policy(act_size: int, hidden, mean_init_scale: float, mask_obs=()):

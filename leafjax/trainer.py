@@ -97,14 +97,22 @@ def run_theta(run_dir) -> dict:
     return latest_state(Learner(cfg, make(cfg.data.family)), run_dir, cfg)[0].params.theta
 
 
+def init_source(cfg: Config) -> Path:
+    """The run directory ``cfg.init_from`` names for this seed (``{seed}`` replaced)."""
+    return Path(cfg.init_from.replace("{seed}", str(cfg.seed)))
+
+
 def initial_state(learner: Learner, cfg: Config):
     """A fresh state; with ``cfg.init_from`` its theta is that run's (same policy shape required)."""
     state = learner.init_state(cfg.seed)
     if not cfg.init_from:
         return state
-    theta = run_theta(cfg.init_from)
+    source = init_source(cfg)
+    if not (source / "config.json").exists():
+        raise BadInput(f"{source}: --init-from names no run directory (no config.json)")
+    theta = run_theta(source)
     if jax.tree.map(jnp.shape, theta) != jax.tree.map(jnp.shape, state.params.theta):  # structure and shapes
-        raise BadInput(f"{cfg.init_from}: its policy does not match this run's (hidden={cfg.hidden}, "
+        raise BadInput(f"{source}: its policy does not match this run's (hidden={cfg.hidden}, "
                        f"{learner.family.name} observation/action sizes); --init-from needs the same policy shape")
     params = state.params.replace(theta=theta)
     return state.replace(params=params, opt_state=learner.optimizer.init(params))

@@ -15,14 +15,17 @@ from tasks import make
 @pytest.mark.slow
 def test_init_from_takes_theta_and_refuses_another_shape(tiny_cfg, tmp_path):
     source = dataclasses.replace(tiny_cfg, method="meta-imitation", iterations=2)
-    train(source, tmp_path / "mi", quiet=True)
-    theta = run_theta(tmp_path / "mi")
-    cfg = dataclasses.replace(tiny_cfg, method="leaf-critic", init_from=str(tmp_path / "mi"))
+    train(source, tmp_path / f"mi{tiny_cfg.seed}", quiet=True)
+    theta = run_theta(tmp_path / f"mi{tiny_cfg.seed}")
+    cfg = dataclasses.replace(tiny_cfg, method="leaf-critic", init_from=str(tmp_path / "mi{seed}"))
     state = initial_state(Learner(cfg, make(cfg.data.family)), cfg)
     for a, b in zip(jax.tree.leaves(state.params.theta), jax.tree.leaves(theta)):
         np.testing.assert_array_equal(a, b)
     fresh = Learner(source, make(cfg.data.family)).init_state(source.seed).params.theta
     assert any(not np.array_equal(a, b) for a, b in zip(jax.tree.leaves(theta), jax.tree.leaves(fresh)))
+    other_seed = dataclasses.replace(cfg, seed=tiny_cfg.seed + 1)  # "{seed}" names mi1, which does not exist
+    with pytest.raises(BadInput, match="names no run directory"):
+        initial_state(Learner(other_seed, make(cfg.data.family)), other_seed)
     wider = dataclasses.replace(cfg, hidden=(8,))
     with pytest.raises(BadInput, match="does not match"):
         initial_state(Learner(wider, make(cfg.data.family)), wider)

@@ -134,3 +134,31 @@ def test_meta_imitation_gradient_reaches_the_linear_loss(setup):
     g = meta_grad(learner, params, batch)
     n = norms({"theta": g.theta, "alpha": g.alpha, "phi": g.phi})
     assert np.isfinite(float(loss)) and all(v > 1e-8 for v in n.values()), n
+
+
+def test_meta_imitation_learns_the_same_with_any_env_count(tiny_cfg):
+    """Meta-imitation's outer objective uses no rollout, so it steps one episode per task (for the
+    success log) whatever ``envs_per_task`` says, and its parameters do not depend on it."""
+    family = make(tiny_cfg.data.family)
+    data = demos.generate(family, dataclasses.replace(tiny_cfg.data, n_tasks=8))
+    params = []
+    for envs in (2, 6):
+        learner = Learner(dataclasses.replace(tiny_cfg, method="meta-imitation", envs_per_task=envs), family)
+        assert learner.rollout_envs == 1
+        state = learner.init_state(0)
+        state, _ = jax.jit(learner.make_train_step(data))(state, jax.random.fold_in(state.key, 0))
+        params.append(state.params)
+    for a, b in zip(*map(jax.tree.leaves, params)):
+        np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-7)
+    assert Learner(dataclasses.replace(tiny_cfg, method="leaf-metric", envs_per_task=6), family).rollout_envs == 6
+
+
+def test_log_std_is_clipped_and_stops_there():
+    """The policy's log-std is clipped to LOG_STD_BOUNDS; beyond a bound the entropy bonus has no gradient."""
+    from leafjax import networks
+
+    lo, hi = networks.LOG_STD_BOUNDS
+    theta = {"log_std": jnp.array([hi + 2.0, 0.5 * (lo + hi), lo - 1.0])}
+    np.testing.assert_allclose(networks.log_std(theta), [hi, 0.5 * (lo + hi), lo])
+    grad = jax.grad(lambda th: networks.gaussian_entropy(networks.log_std(th)))(theta)["log_std"]
+    np.testing.assert_allclose(grad, [0.0, 1.0, 0.0])
