@@ -112,8 +112,8 @@ def eval_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterati
     results = evaluate_seeds(dirs, episodes)
     reached = sorted({r["checkpoint_iteration"] for r in results if r["checkpoint_iteration"] is not None})
     return {"family": family, "row": row.label, "key": row.key, "method": row.method, "flaw": cfg.data.flaw,
-            "paper": row.paper.get(family, "-"), "init_from": row.init_from.get(family), "device": " + ".join(record["devices"]), "eval_device": device(),
-            "train_wall_s": train_wall(dirs[0], record),
+            "paper": row.paper.get(family, "-"), "init_from": row.init_from.get(family),
+            "device": " + ".join(record["devices"]), "eval_device": device(), "train_wall_s": train_wall(dirs[0], record),
             "iterations": cfg.iterations if get_method(cfg.method).meta_learned else None, "checkpoint_iterations": reached,
             "run_dirs": [str(d) for d in dirs], **aggregate(results)}
 
@@ -126,7 +126,9 @@ def previous_rows(table: Table, seeds, episodes: int, redo: set) -> list[dict]:
     old = json.loads(path.read_text())
     if old.get("seeds") != list(seeds) or old.get("episodes_per_seed") != episodes:
         return []
-    return [r for r in old["rows"] if (r["family"], r.get("key", r["method"])) not in redo]
+    # rows of the first format named their device once, for the whole table
+    kept = [r for r in old["rows"] if (r["family"], r.get("key", r["method"])) not in redo]
+    return [{"device": old.get("device", "?"), **r} for r in kept]
 
 
 def trained_iterations(row: dict) -> str:
