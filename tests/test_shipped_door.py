@@ -23,8 +23,8 @@ def fresh_gesture_demos(tmp_path_factory):
 @pytest.mark.slow
 @pytest.mark.parametrize("inner_steps, lo, hi", [(4, 0.8, 1.0), (0, 0.0, 0.1)])
 def test_shipped_door_checkpoint_needs_its_adaptation(fresh_gesture_demos, inner_steps, lo, hi):
-    # 0.975 [0.943, 0.989] on its held-out fold (200 episodes); 0.0 with --inner-steps 0
+    # 0.965 [0.930, 0.983] on its held-out fold (200 episodes); 0.0 with --inner-steps 0
     result = evaluate_runs([CHECKPOINT], fold=4, demos_path=fresh_gesture_demos, episodes=40,
                            inner_steps=inner_steps, log=lambda *_: None)[0]
-    assert result["checkpoint_iteration"] == 190 and result["episodes"] == 40
+    assert result["checkpoint_iteration"] == 470 and result["episodes"] == 40
     assert lo <= result["success_rate"] <= hi, result
