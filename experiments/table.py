@@ -126,9 +126,7 @@ def previous_rows(table: Table, seeds, episodes: int, redo: set) -> list[dict]:
     old = json.loads(path.read_text())
     if old.get("seeds") != list(seeds) or old.get("episodes_per_seed") != episodes:
         return []
-    # rows of the first format named their device once, for the whole table
-    kept = [r for r in old["rows"] if (r["family"], r.get("key", r["method"])) not in redo]
-    return [{"device": old.get("device", "?"), **r} for r in kept]
+    return [r for r in old["rows"] if (r["family"], r.get("key", r["method"])) not in redo]
 
 
 def trained_iterations(row: dict) -> str:

@@ -19,6 +19,14 @@ class BadInput(ValueError):
 
 
 BAD_INPUT = (BadInput, DemoError, UnknownName, FileNotFoundError, RunDirError)
+
+
+def require_run_dir(run_dir, what: str = "not a run directory written by train.py") -> None:
+    """Bad input unless ``run_dir`` holds a run's config.json (before anything reads from it)."""
+    from leafjax.checkpoint import config_path
+
+    if not config_path(run_dir).exists():
+        raise BadInput(f"{run_dir}: no config.json ({what})")
 DIVERGED = FloatingPointError  # a run stopped on NaN/inf: not bad input, but said in one line too
 
 

@@ -154,14 +154,13 @@ def evaluate_runs(run_dirs, fold=None, demos_path=None, episodes: int = 200, inn
                   log=print) -> list[dict]:
     """Evaluates runs of one config that differ only in their seed, in one vmapped call."""
     from leafjax import checkpoint, demos
-    from leafjax.cli import BadInput
+    from leafjax.cli import BadInput, require_run_dir
     from leafjax.demos import N_FOLDS
     from leafjax.presets import changed_fields
     from tasks.registry import make
 
     for d in run_dirs:
-        if not checkpoint.config_path(d).exists():
-            raise BadInput(f"{d}: no config.json (not a run directory written by train.py)")
+        require_run_dir(d)
     cfgs = [checkpoint.read_config(d) for d in run_dirs]
     cfg = cfgs[0]
     if any(changed_fields(cfg, c) not in ([], ["seed"]) for c in cfgs):

@@ -14,7 +14,7 @@ _FAST_2D = dict(hidden=(64, 64), envs_per_task=20, n_meta=20)
 # meta-batch, fewer meta-updates per rollout batch (20, not 100) so an iteration stays short.
 # No entropy bonus: under AdamW its constant gradient drove the policy's entropy up in every
 # door-gesture LeaF run (1.8 -> 3.0-4.5 over 190-330 iterations, on the H100) while training
-# success fell from its peak (leaf-critic seed 1: 0.96 -> 0.53); they learned at their initial noise.
+# success fell from its peak (leaf-critic seed 1: 0.99 -> 0.53); they learned at their initial noise.
 _GPU_3D = dict(hidden=(64, 64, 64, 64), tasks_per_batch=20, envs_per_task=20, n_meta=20, iterations=600,
                entropy_coef=0.0)
 

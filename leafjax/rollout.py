@@ -9,7 +9,8 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from leafjax.networks import gaussian_log_prob, log_std as policy_log_std
+from leafjax.networks import gaussian_log_prob
+from leafjax.networks import log_std as policy_log_std
 from tasks.base import TaskFamily
 
 
@@ -61,7 +62,7 @@ def rollout_groups(
     def group_means(obs):
         return jnp.concatenate([policy_mean(th, obs[a:b]) for th, a, b in zip(thetas, bounds[:-1], bounds[1:])])
 
-    log_std = jnp.concatenate([jnp.broadcast_to(policy_log_std(th), (n, th["log_std"].shape[-1]))
+    log_std = jnp.concatenate([jnp.broadcast_to(policy_log_std(th), (n, family.action_size))
                                for th, n in zip(thetas, n_envs)])
 
     def body(states, key_t):

@@ -16,7 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from leafjax import checkpoint, demos, health, plots, progress, sharding
-from leafjax.cli import BadInput
+from leafjax.cli import BadInput, require_run_dir
 from leafjax.config import Config
 from leafjax.demos import N_FOLDS, DemoError
 from leafjax.logs import TensorBoardLog
@@ -108,8 +108,7 @@ def initial_state(learner: Learner, cfg: Config):
     if not cfg.init_from:
         return state
     source = init_source(cfg)
-    if not (source / "config.json").exists():
-        raise BadInput(f"{source}: --init-from names no run directory (no config.json)")
+    require_run_dir(source, "--init-from names no run directory")
     theta = run_theta(source)
     if jax.tree.map(jnp.shape, theta) != jax.tree.map(jnp.shape, state.params.theta):  # structure and shapes
         raise BadInput(f"{source}: its policy does not match this run's (hidden={cfg.hidden}, "
