@@ -61,7 +61,9 @@ def make_adapt(policy_mean: Callable, loss: AdaptationLoss, grad_clip: float, fi
             return jax.tree.map(lambda p, a, g: p - a * g, theta, alpha_k, grad), None
 
         alpha = jax.tree.map(lambda a: a[:steps], meta.alpha)
-        theta, _ = jax.lax.scan(step, meta.theta, (alpha, jnp.arange(steps)))
+        # Unrolled: a few steps, and a rolled loop (forward and its second-order backward) costs a
+        # while loop per pass; unrolled, the meta-updates took 15% less on the 2-core CPU (bench/RESULTS.md).
+        theta, _ = jax.lax.scan(step, meta.theta, (alpha, jnp.arange(steps)), unroll=True)
         return theta
 
     return adapt
