@@ -27,6 +27,8 @@ def require_run_dir(run_dir, what: str = "not a run directory written by train.p
 
     if not config_path(run_dir).exists():
         raise BadInput(f"{run_dir}: no config.json ({what})")
+
+
 DIVERGED = FloatingPointError  # a run stopped on NaN/inf: not bad input, but said in one line too
 
 
