@@ -87,6 +87,9 @@ class Config:
     n_meta: int = 100
     """AdamW steps per rollout batch, each re-adapting"""
     meta_lr: float = 0.01
+    meta_lr_final: float = 1.0
+    """the meta learning rate at the last iteration, as a fraction of meta_lr (cosine decay over the
+    run's iterations x n_meta updates); 1.0 keeps it constant"""
     weight_decay: float = 1e-4
     meta_grad_clip: float = 1.0
     ppo_clip: float = 0.2

@@ -58,7 +58,7 @@ class Learner:
         self.adapt = make_adapt(self.policy_mean, self.loss, cfg.inner_grad_clip, cfg.first_order)
         self.optimizer = optax.chain(
             optax.clip_by_global_norm(cfg.meta_grad_clip),
-            optax.adamw(cfg.meta_lr, weight_decay=cfg.weight_decay),
+            optax.adamw(meta_lr_schedule(cfg), weight_decay=cfg.weight_decay),
         )
 
     def init_params(self, key: jax.Array) -> MetaParams:
@@ -233,6 +233,15 @@ class Learner:
 
 
 ALPHA_STATS = ("alpha_mean", "alpha_abs_max", "alpha_min", "alpha_max")
+
+
+def meta_lr_schedule(cfg: Config):
+    """The meta learning rate: constant, or cosine-decayed to ``meta_lr_final * meta_lr`` at the
+    last of the run's ``iterations * n_meta`` updates (a schedule adds its step count to the
+    optimiser state, so a constant rate stays a float and older checkpoints keep their layout)."""
+    if cfg.meta_lr_final == 1.0:
+        return cfg.meta_lr
+    return optax.cosine_decay_schedule(cfg.meta_lr, cfg.iterations * cfg.n_meta, alpha=cfg.meta_lr_final)
 
 
 def alpha_stats(alpha) -> dict:

@@ -162,3 +162,15 @@ def test_log_std_is_clipped_and_stops_there():
     np.testing.assert_allclose(networks.log_std(theta), [hi, 0.5 * (lo + hi), lo])
     grad = jax.grad(lambda th: networks.gaussian_entropy(networks.log_std(th)))(theta)["log_std"]
     np.testing.assert_allclose(grad, [0.0, 1.0, 0.0])
+
+
+def test_meta_lr_decays_on_a_cosine_to_its_final_fraction(tiny_cfg):
+    """meta_lr_final < 1 decays the rate over iterations x n_meta updates: the first update gets
+    meta_lr, the middle one (1 + final) / 2 of it, the last final x meta_lr; 1.0 keeps a float."""
+    from leafjax.meta import meta_lr_schedule
+
+    cfg = dataclasses.replace(tiny_cfg, meta_lr=0.01, meta_lr_final=0.1, iterations=10, n_meta=5)
+    schedule = meta_lr_schedule(cfg)
+    np.testing.assert_allclose([schedule(0), schedule(25), schedule(50), schedule(80)],
+                               [0.01, 0.0055, 0.001, 0.001], rtol=1e-6)
+    assert meta_lr_schedule(dataclasses.replace(cfg, meta_lr_final=1.0)) == 0.01
