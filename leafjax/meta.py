@@ -18,6 +18,7 @@ from flax import struct
 
 from leafjax import health, networks, ppo
 from leafjax.adapt import MetaParams, init_alpha, make_adapt
+from leafjax.cli import BadInput
 from leafjax.config import Config
 from leafjax.demos import Demos, DemoSet
 from leafjax.losses import LOSSES, l2_value
@@ -239,6 +240,8 @@ def meta_lr_schedule(cfg: Config):
     """The meta learning rate: constant, or cosine-decayed to ``meta_lr_final * meta_lr`` at the
     last of the run's ``iterations * n_meta`` updates (a schedule adds its step count to the
     optimiser state, so a constant rate stays a float and older checkpoints keep their layout)."""
+    if not 0.0 <= cfg.meta_lr_final <= 1.0:
+        raise BadInput(f"--meta-lr-final {cfg.meta_lr_final}: must be in [0, 1] (a fraction of --meta-lr)")
     if cfg.meta_lr_final == 1.0:
         return cfg.meta_lr
     return optax.cosine_decay_schedule(cfg.meta_lr, cfg.iterations * cfg.n_meta, alpha=cfg.meta_lr_final)

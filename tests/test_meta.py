@@ -174,3 +174,5 @@ def test_meta_lr_decays_on_a_cosine_to_its_final_fraction(tiny_cfg):
     np.testing.assert_allclose([schedule(0), schedule(25), schedule(50), schedule(80)],
                                [0.01, 0.0055, 0.001, 0.001], rtol=1e-6)
     assert meta_lr_schedule(dataclasses.replace(cfg, meta_lr_final=1.0)) == 0.01
+    with pytest.raises(ValueError, match="meta-lr-final 1.5: must be in"):
+        meta_lr_schedule(dataclasses.replace(cfg, meta_lr_final=1.5))
