@@ -103,3 +103,15 @@ def test_biased_expert_ends_offset_away(rollout):
     assert beyond.any() and np.all(np.isfinite(tip))
     miss = np.linalg.norm(tip - aim, axis=-1)
     np.testing.assert_allclose(miss[beyond], np.linalg.norm(aim[beyond], axis=-1) - REACH, atol=1e-3)
+
+
+def test_miss_analysis_of_the_shipped_run_is_consistent():
+    """experiments.reacher_misses on the shipped seed 0 (its dataset is regenerated if absent): the
+    final miss vector's length is the last goal distance, and the arm ends nearer the goal than it
+    starts in most episodes."""
+    from experiments.reacher_misses import final_misses
+
+    distance, miss, separation = final_misses("checkpoints/table1/reacher/leaf-metric/seed0", 20)
+    assert distance.shape == (20, 50) and miss.shape == separation.shape == (20, 2)
+    np.testing.assert_allclose(np.linalg.norm(miss, axis=1), distance[:, -1], rtol=1e-4)
+    assert np.mean(distance[:, -1] < distance[:, 0]) >= 0.8

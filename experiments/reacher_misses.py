@@ -1,0 +1,68 @@
+"""Where a reacher run's adapted policies end: distance to the goal over time and the final miss.
+
+    python -m experiments.reacher_misses checkpoints/table1/reacher/leaf-metric/seed0 [--episodes 200]
+
+Adapts on each held-out task's demos (episode e on task e mod N, as eval.py does), rolls the mean
+action out and prints the goal distance's 10/50/90th percentiles at a few steps, how much it still
+changes over the last 10 steps, and the final miss vector (fingertip minus goal) against the
+direction of the distractor.  README's reacher section quotes its output for the shipped seed 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from leafjax.checkpoint import read_config
+from leafjax.demos import load_fold
+from leafjax.evaluate import eval_dataset, learner_for, restore_params
+from leafjax.rollout import rollout
+from tasks.reacher import OBS_SCALE
+
+STEPS = (5, 10, 15, 20, 30, 40, 49)
+
+
+def final_misses(run_dir: str, episodes: int):
+    """Goal distance ``[episodes, T]`` (cm), final miss ``[episodes, 2]`` (cm) and goal->distractor ``[episodes, 2]``."""
+    cfg = read_config(run_dir)
+    learner = learner_for(cfg)
+    if cfg.data.family != "reacher":
+        raise SystemExit(f"{run_dir}: a {cfg.data.family} run; this looks at reacher runs")
+    params, _ = restore_params(learner, [run_dir], [cfg], log=lambda *_: None)
+    params = jax.tree.map(lambda x: x[0], params)
+    fold = load_fold(eval_dataset(cfg, learner.family), cfg.heldout_fold, learner.family)
+
+    def one(i, key):
+        demos, task = jax.tree.map(lambda x: x[i], (fold.demos, fold.task))
+        theta = learner.adapt(params, demos, cfg.inner_steps)
+        traj = rollout(learner.family, learner.policy_mean, theta, task, key, 1, deterministic=True)
+        deltas = traj.obs[:, 0, 10:14].reshape(-1, 2, 2) / OBS_SCALE  # target - fingertip, per slot (m)
+        distance = jnp.linalg.norm(deltas[:, task.goal_idx], axis=-1)
+        return distance, -deltas[-1, task.goal_idx], task.targets[1 - task.goal_idx] - task.goal
+
+    idx = jnp.arange(episodes) % fold.n_tasks
+    out = jax.jit(jax.vmap(one))(idx, jax.random.split(jax.random.PRNGKey(0), episodes))
+    return [100 * np.asarray(x) for x in out]
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("run_dir")
+    p.add_argument("--episodes", type=int, default=200)
+    args = p.parse_args()
+    distance, miss, separation = final_misses(args.run_dir, args.episodes)
+    print(f"{args.episodes} held-out episodes; distance to the goal before the step's action (cm):")
+    for t in STEPS:
+        print(f"  step {t:2d}: 10/50/90% {np.percentile(distance[:, t], [10, 50, 90]).round(2)}")
+    print(f"within 2 cm at step 49, before its action (eval.py's success is after it): {(distance[:, -1] < 2).mean():.3f}")
+    print(f"median |change| over the last 10 steps: {np.median(np.abs(distance[:, -1] - distance[:, -11])):.3f} cm")
+    print(f"final miss vector: mean {miss.mean(0).round(2)} cm, std {miss.std(0).round(2)} cm")
+    toward = np.sum(miss * separation, 1) / np.linalg.norm(separation, axis=1)
+    print(f"miss towards the distractor: mean {toward.mean():.2f} cm, positive in {(toward > 0).mean():.2f}")
+
+
+if __name__ == "__main__":
+    main()
