@@ -18,7 +18,7 @@ import numpy as np
 
 from leafjax.checkpoint import read_config
 from leafjax.demos import load_fold
-from leafjax.evaluate import eval_dataset, learner_for, restore_params
+from leafjax.evaluate import adapted_theta, eval_dataset, learner_for, restore_params
 from leafjax.rollout import rollout
 from tasks.reacher import OBS_SCALE
 
@@ -28,16 +28,16 @@ STEPS = (5, 10, 15, 20, 30, 40, 49)
 def final_misses(run_dir: str, episodes: int):
     """Goal distance ``[episodes, T]`` (cm), final miss ``[episodes, 2]`` (cm) and goal->distractor ``[episodes, 2]``."""
     cfg = read_config(run_dir)
-    learner = learner_for(cfg)
     if cfg.data.family != "reacher":
         raise SystemExit(f"{run_dir}: a {cfg.data.family} run; this looks at reacher runs")
+    learner = learner_for(cfg)
     params, _ = restore_params(learner, [run_dir], [cfg], log=lambda *_: None)
-    params = jax.tree.map(lambda x: x[0], params)
+    params = jax.tree.map(lambda x: x[0], params)  # None for bc-few: adapted_theta fits from scratch
     fold = load_fold(eval_dataset(cfg, learner.family), cfg.heldout_fold, learner.family)
 
     def one(i, key):
         demos, task = jax.tree.map(lambda x: x[i], (fold.demos, fold.task))
-        theta = learner.adapt(params, demos, cfg.inner_steps)
+        theta = adapted_theta(learner, params, demos, cfg.inner_steps, key)  # every method, as eval.py
         traj = rollout(learner.family, learner.policy_mean, theta, task, key, 1, deterministic=True)
         deltas = traj.obs[:, 0, 10:14].reshape(-1, 2, 2) / OBS_SCALE  # target - fingertip, per slot (m)
         distance = jnp.linalg.norm(deltas[:, task.goal_idx], axis=-1)
