@@ -112,6 +112,7 @@ def eval_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterati
     results = evaluate_seeds(dirs, episodes)
     reached = sorted({r["checkpoint_iteration"] for r in results if r["checkpoint_iteration"] is not None})
     return {"family": family, "row": row.label, "key": row.key, "method": row.method, "flaw": cfg.data.flaw,
+            "policy": cfg.policy,
             "paper": row.paper.get(family, "-"), "init_from": row.init_from.get(family),
             "device": " + ".join(record["devices"]), "eval_device": device(), "train_wall_s": train_wall(dirs[0], record),
             "iterations": cfg.iterations if get_method(cfg.method).meta_learned else None, "checkpoint_iterations": reached,
@@ -153,7 +154,8 @@ def write_table(table: Table, payload: dict) -> None:
     cells = sorted(payload["rows"], key=lambda r: (families.index(r["family"]), order.get(r.get("key", r["method"]), 99)))
     for r in cells:
         init = f", θ from `{r['init_from']}`" if r.get("init_from") else ""
-        lines.append(f"| {r['row']} (`{r['method']}`{init}) | {r['family']} | {r.get('flaw', '')} | {r['paper']} | "
+        policy = f", {r['policy']} policy" if r.get("policy", "mlp") != "mlp" else ""
+        lines.append(f"| {r['row']} (`{r['method']}`{policy}{init}) | {r['family']} | {r.get('flaw', '')} | {r['paper']} | "
                      f"{fmt_rate(r)} | {trained_iterations(r)} | {r['train_wall_s']} | {r['device']} |")
     write(table.name, payload, "\n".join(lines) + "\n", quiet=True)
     table_bars({**payload, "rows": cells}, RESULTS / f"{table.name}.png", table.title)

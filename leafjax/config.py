@@ -51,6 +51,9 @@ class Config:
     """the fold never used for training; eval.py's default fold"""
 
     # policy
+    policy: str = "mlp"
+    """mlp: a tanh MLP of the observation | slots: one MLP per target slot (shared weights) mixed by
+    learned slot scores (families whose observation lists targets: point_nav, reacher; docs/method.md)"""
     hidden: tuple[int, ...] = (64, 64, 64, 64)
     """policy MLP hidden sizes (tanh)"""
     mean_init_scale: float = 0.01

@@ -47,6 +47,20 @@ class MetaBatch:
     perfect: Demos  # [B, T, ...] held-out perfect demos (meta-imitation's outer objective)
 
 
+POLICIES = ("mlp", "slots")
+
+
+def policy_layout(cfg: Config, family: TaskFamily):
+    """The family's SlotLayout for ``--policy slots``; None for the MLP policy."""
+    if cfg.policy not in POLICIES:
+        raise BadInput(f"--policy {cfg.policy}: one of {', '.join(POLICIES)}")
+    if cfg.policy == "mlp":
+        return None
+    if family.slot_layout is None:
+        raise BadInput(f"--policy slots: the {family.name} family's observation lists no target slots; use --policy mlp")
+    return family.slot_layout
+
+
 class Learner:
     """The pure functions of one config, built once: policy, adaptation, losses, optimiser."""
 
@@ -55,7 +69,9 @@ class Learner:
         self.family = family
         self.method = get_method(cfg.method)
         self.loss = LOSSES[self.method.loss or "l2"]
-        self.policy_mean = networks.make_policy(family.action_size, cfg.hidden, cfg.mean_init_scale, cfg.mask_obs)
+        self.layout = policy_layout(cfg, family)
+        self.policy_mean = networks.make_policy(family.action_size, cfg.hidden, cfg.mean_init_scale, cfg.mask_obs,
+                                                self.layout)
         self.adapt = make_adapt(self.policy_mean, self.loss, cfg.inner_grad_clip, cfg.first_order)
         self.optimizer = optax.chain(
             optax.clip_by_global_norm(cfg.meta_grad_clip),
@@ -66,7 +82,8 @@ class Learner:
         cfg, fam = self.cfg, self.family
         key_theta, key_phi = jax.random.split(key)
         theta = networks.init_policy(
-            key_theta, fam.observation_size, fam.action_size, cfg.hidden, cfg.mean_init_scale, cfg.init_log_std
+            key_theta, fam.observation_size, fam.action_size, cfg.hidden, cfg.mean_init_scale, cfg.init_log_std,
+            self.layout,
         )
         phi = self.loss.init(key_phi, fam.observation_size, fam.action_size, cfg.loss_hidden)
         return MetaParams(theta=theta, alpha=init_alpha(theta, cfg.inner_steps, cfg.inner_lr), phi=phi)

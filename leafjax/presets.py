@@ -33,10 +33,12 @@ PRESETS: dict[str, tuple[Config, str]] = {
                iterations=200, **_FAST_2D),
         "Fig. 5, point_nav: demos with only their first 10 steps",
     ),
-    # 40 envs per task (the authors' value), not 20: it nearly doubled reacher's success on a training fold (README)
+    # 40 envs per task (the authors' value), not 20: it nearly doubled reacher's success on a training fold (README).
+    # The slots policy: with the MLP, LeaF's adapted arm stopped a random few cm off the goal (28% held out after
+    # 600 iterations); with slots it reached 55% after 150 (README)
     "reacher-biased": (
         Config(data=DataConfig(family="reacher", flaw="biased", bias=0.10), method="leaf-metric", iterations=600,
-               **{**_FAST_2D, "envs_per_task": 40}),
+               policy="slots", **{**_FAST_2D, "envs_per_task": 40}),
         "Table 1, reacher: LeaF from demos biased by 10 cm",
     ),
     "door-gesture": (

@@ -111,7 +111,7 @@ def initial_state(learner: Learner, cfg: Config):
     require_run_dir(source, "--init-from names no run directory")
     theta = run_theta(source)
     if jax.tree.map(jnp.shape, theta) != jax.tree.map(jnp.shape, state.params.theta):  # structure and shapes
-        raise BadInput(f"{source}: its policy does not match this run's (hidden={cfg.hidden}, "
+        raise BadInput(f"{source}: its policy does not match this run's (policy={cfg.policy}, hidden={cfg.hidden}, "
                        f"{learner.family.name} observation/action sizes); --init-from needs the same policy shape")
     params = state.params.replace(theta=theta)
     return state.replace(params=params, opt_state=learner.optimizer.init(params))

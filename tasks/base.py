@@ -10,6 +10,7 @@ itself (DESIGN's task-sampling wrapper), and ``brax.training.agents.ppo`` can le
 from __future__ import annotations
 
 import abc
+from dataclasses import dataclass
 from typing import Any
 
 import jax
@@ -32,6 +33,34 @@ class TargetsTask:
     @property
     def goal(self) -> jax.Array:
         return self.targets[self.goal_idx]
+
+
+@dataclass(frozen=True)
+class SlotLayout:
+    """Where each target's entries sit in a family's observation, for the slots policy.
+
+    ``inputs[i]``: the observation indices slot ``i``'s action MLP sees (the common entries, then
+    that target's own); ``keys[i]``: those its score sees (the target's position).  Every slot
+    has the same number of each, in the same order, so one MLP serves all slots.
+    """
+
+    inputs: tuple[tuple[int, ...], ...]
+    keys: tuple[tuple[int, ...], ...]
+
+    @property
+    def input_sizes(self) -> tuple[int, int]:
+        return len(self.inputs[0]), len(self.keys[0])
+
+
+def targets_layout(obs_size: int, n_targets: int, dim: int) -> SlotLayout:
+    """The layout of an observation that ends with the targets' positions, then the deltas to
+    them (``[common..., targets [n, dim], deltas [n, dim]]``, as the 2D families observe)."""
+    first_target = obs_size - 2 * n_targets * dim
+    common = tuple(range(first_target))
+    target = lambda i: tuple(range(first_target + i * dim, first_target + (i + 1) * dim))
+    delta = lambda i: tuple(j + n_targets * dim for j in target(i))
+    return SlotLayout(inputs=tuple(common + target(i) + delta(i) for i in range(n_targets)),
+                      keys=tuple(target(i) for i in range(n_targets)))
 
 
 def velocity_servo(joint: str, gain: float, max_speed: float) -> str:
@@ -81,6 +110,11 @@ class TaskFamily(Env, abc.ABC):
     name: str
     horizon: int
     n_frames: int = 1
+
+    @property
+    def slot_layout(self) -> SlotLayout | None:
+        """Where the observation lists its targets (for ``--policy slots``); None: it does not."""
+        return None
 
     def __init__(self, mj_model: mujoco.MjModel, n_frames: int):
         self.mj_model = mj_model

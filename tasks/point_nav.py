@@ -15,7 +15,8 @@ import jax.numpy as jnp
 import mujoco
 from mujoco import mjx
 
-from tasks.base import TargetsTask, TaskFamily, on_plane, planar_scene, velocity_servo
+from tasks.base import (SlotLayout, TargetsTask, TaskFamily, on_plane, planar_scene, targets_layout,
+                        velocity_servo)
 
 HALF_WIDTH = 0.2  # m: targets and start positions are uniform in [-0.2, 0.2]^2
 MAX_SPEED = 0.3  # m/s at |action| = 1
@@ -52,6 +53,10 @@ class PointNav(TaskFamily):
 
     def __init__(self):
         super().__init__(mujoco.MjModel.from_xml_string(_XML), n_frames=5)
+
+    @property
+    def slot_layout(self) -> SlotLayout:
+        return targets_layout(self.observation_size, N_TARGETS, 2)
 
     def sample_task(self, key: jax.Array) -> PointNavTask:
         key_pos, key_goal = jax.random.split(key)

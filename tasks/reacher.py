@@ -22,7 +22,8 @@ import jax.numpy as jnp
 import mujoco
 from mujoco import mjx
 
-from tasks.base import TargetsTask, TaskFamily, on_plane, planar_scene, velocity_servo
+from tasks.base import (SlotLayout, TargetsTask, TaskFamily, on_plane, planar_scene, targets_layout,
+                        velocity_servo)
 
 LINK_LENGTH = 0.12  # m, both links
 REACH = 2 * LINK_LENGTH
@@ -92,6 +93,10 @@ class Reacher(TaskFamily):
     def __init__(self):
         super().__init__(mujoco.MjModel.from_xml_string(_XML), n_frames=5)
         self._fingertip = mujoco.mj_name2id(self.mj_model, mujoco.mjtObj.mjOBJ_SITE, "fingertip")
+
+    @property
+    def slot_layout(self) -> SlotLayout:
+        return targets_layout(self.observation_size, N_TARGETS, 2)
 
     def sample_task(self, key: jax.Array) -> ReacherTask:
         key_r, key_angle, key_goal = jax.random.split(key, 3)

@@ -48,7 +48,7 @@ def test_train_then_eval_stages(results_dir, monkeypatch):
     assert leaf["checkpoint_iterations"] == [3] and leaf["iterations"] == 3
     assert leaf["train_wall_s"] > 0  # metrics.csv's last wall time, compile included
     assert leaf["seeds"] == 2 and leaf["episodes_per_seed"] == 8
-    assert rows["bc-few"]["iterations"] is None
+    assert rows["bc-few"]["iterations"] is None and leaf["policy"] == "mlp"
     md = (results_dir / "tinytable.md").read_text()
     assert "| 3/3 |" in md and "| - |" in md
 
