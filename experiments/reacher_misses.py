@@ -20,7 +20,6 @@ from leafjax.checkpoint import read_config
 from leafjax.demos import load_fold
 from leafjax.evaluate import adapted_theta, eval_dataset, learner_for, restore_params
 from leafjax.rollout import rollout
-from tasks.reacher import OBS_SCALE
 
 STEPS = (5, 10, 15, 20, 30, 40, 49)
 
@@ -39,9 +38,8 @@ def final_misses(run_dir: str, episodes: int):
         demos, task = jax.tree.map(lambda x: x[i], (fold.demos, fold.task))
         theta = adapted_theta(learner, params, demos, cfg.inner_steps, key)  # every method, as eval.py
         traj = rollout(learner.family, learner.policy_mean, theta, task, key, 1, deterministic=True)
-        deltas = traj.obs[:, 0, 10:14].reshape(-1, 2, 2) / OBS_SCALE  # target - fingertip, per slot (m)
-        distance = jnp.linalg.norm(deltas[:, task.goal_idx], axis=-1)
-        return distance, -deltas[-1, task.goal_idx], task.targets[1 - task.goal_idx] - task.goal
+        miss = learner.family.effector(traj.obs[:, 0])[:, :2] - task.goal  # fingertip - goal (m), [T, 2]
+        return jnp.linalg.norm(miss, axis=-1), miss[-1], task.targets[1 - task.goal_idx] - task.goal
 
     idx = jnp.arange(episodes) % fold.n_tasks
     out = jax.jit(jax.vmap(one))(idx, jax.random.split(jax.random.PRNGKey(0), episodes))

@@ -25,6 +25,7 @@ from leafjax.losses import LOSSES, l2_value
 from leafjax.methods import get_method
 from leafjax.rollout import Trajectory, rollout_groups
 from tasks.base import TaskFamily
+from tasks.registry import check_name
 
 
 @struct.dataclass
@@ -52,8 +53,7 @@ POLICIES = ("mlp", "slots")
 
 def policy_layout(cfg: Config, family: TaskFamily):
     """The family's SlotLayout for ``--policy slots``; None for the MLP policy."""
-    if cfg.policy not in POLICIES:
-        raise BadInput(f"--policy {cfg.policy}: one of {', '.join(POLICIES)}")
+    check_name("policy", cfg.policy, POLICIES)
     if cfg.policy == "mlp":
         return None
     if family.slot_layout is None:

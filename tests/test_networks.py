@@ -11,6 +11,7 @@ from leafjax import networks
 from leafjax.cli import BadInput
 from leafjax.meta import Learner
 from tasks import make
+from tasks.registry import UnknownName
 from tasks.base import targets_layout
 
 HIDDEN = (16, 16)
@@ -62,7 +63,7 @@ def test_slots_gradient_reaches_the_scores(slots):
 
 
 def test_policy_errors_name_the_problem(tiny_cfg):
-    with pytest.raises(BadInput, match="--policy bogus: one of mlp, slots"):
+    with pytest.raises(UnknownName, match="unknown policy 'bogus'; valid: mlp, slots"):
         Learner(dataclasses.replace(tiny_cfg, policy="bogus"), make("point_nav"))
     with pytest.raises(BadInput, match="door family's observation lists no target slots"):
         Learner(dataclasses.replace(tiny_cfg, policy="slots"), make("door"))
