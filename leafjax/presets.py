@@ -35,7 +35,7 @@ PRESETS: dict[str, tuple[Config, str]] = {
     ),
     # 40 envs per task (the authors' value), not 20: it nearly doubled reacher's success on a training fold (README).
     # The slots policy: with the MLP, LeaF's adapted arm stopped a random few cm off the goal (28% held out after
-    # 600 iterations); with slots it reached 55% after 150 (README)
+    # 600 iterations); with slots it reached 62% after 150 (README)
     "reacher-biased": (
         Config(data=DataConfig(family="reacher", flaw="biased", bias=0.10), method="leaf-metric", iterations=600,
                policy="slots", **{**_FAST_2D, "envs_per_task": 40}),
