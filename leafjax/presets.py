@@ -24,9 +24,12 @@ PRESETS: dict[str, tuple[Config, str]] = {
                **_FAST_2D),
         "Table 1, point_nav: LeaF from demos biased by 10 cm",
     ),
+    # The slots policy (as reacher's): meta-trained on perfect demos, the MLP copied the demos' end point, so any
+    # test-time bias over 2 cm sank it to ~5% (Fig. 4, README); with slots the adapted scores pick the nearer target
     "point_nav-perfect": (
-        Config(data=DataConfig(family="point_nav", flaw="perfect"), method="leaf-metric", iterations=200, **_FAST_2D),
-        "point_nav from perfect demos (every method ~100% in the paper)",
+        Config(data=DataConfig(family="point_nav", flaw="perfect"), method="leaf-metric", iterations=200,
+               policy="slots", **_FAST_2D),
+        "Figs. 4 and 5: point_nav from perfect demos (every method ~100% in the paper)",
     ),
     "point_nav-truncated": (
         Config(data=DataConfig(family="point_nav", flaw="truncated", steps_left=10), method="leaf-metric",
@@ -35,9 +38,10 @@ PRESETS: dict[str, tuple[Config, str]] = {
     ),
     # 40 envs per task (the authors' value), not 20: it nearly doubled reacher's success on a training fold (README).
     # The slots policy: with the MLP, LeaF's adapted arm stopped a random few cm off the goal (28% held out after
-    # 600 iterations); with slots it reached 62% after 150 (README)
+    # 600 iterations); with slots it reached 62% after 150 (README). 1500 iterations, not 600: 79% held out, not 70%
+    # (training success flat near 0.80 from about 700 on)
     "reacher-biased": (
-        Config(data=DataConfig(family="reacher", flaw="biased", bias=0.10), method="leaf-metric", iterations=600,
+        Config(data=DataConfig(family="reacher", flaw="biased", bias=0.10), method="leaf-metric", iterations=1500,
                policy="slots", **{**_FAST_2D, "envs_per_task": 40}),
         "Table 1, reacher: LeaF from demos biased by 10 cm",
     ),
