@@ -45,6 +45,11 @@ def smooth(values: list[float], window: int) -> list[float]:
     return out
 
 
+def window_means(values: list[float], window: int) -> list[float]:
+    """Means of consecutive, non-overlapping ``window``-long chunks (the last may be shorter)."""
+    return [sum(values[i:i + window]) / len(values[i:i + window]) for i in range(0, len(values), window)]
+
+
 def learning_curve(run_dir, out=None) -> Path:
     """Writes ``run_dir``'s learning curve PNG (default ``run_dir/learning_curve.png``); returns its path."""
     run_dir = Path(run_dir)
@@ -106,9 +111,15 @@ def main(argv=None) -> None:
     p.add_argument("run_dirs", nargs="*", type=Path, help="run directories: write each one's learning_curve.png")
     p.add_argument("--table", "--table1", dest="table", type=Path, default=None, metavar="JSON",
                    help="write a paper table's bar chart beside its JSON (results/table1.json -> results/table1.png)")
+    p.add_argument("--window-means", type=int, default=None, metavar="N",
+                   help="print each run's mean train_success per N iterations instead of drawing its curve")
     args = p.parse_args(argv)
     for d in args.run_dirs:
-        print(learning_curve(d))
+        if args.window_means:
+            means = window_means(read_metrics(d / "metrics.csv")["train_success"], args.window_means)
+            print(d, " ".join(f"{i * args.window_means}:{m:.3f}" for i, m in enumerate(means)))
+        else:
+            print(learning_curve(d))
     if args.table:
         print(table_bars(json.loads(args.table.read_text()), args.table.with_suffix(".png")))
 

@@ -41,3 +41,9 @@ def test_learning_curve_from_a_resumed_older_csv(tmp_path):
 def test_table1_chart(tmp_path):
     out = table_bars(json.loads((ROOT / "results/table1.json").read_text()), tmp_path / "t1.png")
     assert not_blank(out)
+
+
+def test_window_means_by_hand():
+    from leafjax.plots import window_means
+
+    assert window_means([1.0, 3.0, 2.0, 4.0, 9.0], 2) == [2.0, 3.0, 9.0]
