@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from leafjax.demos import Demos
+from leafjax.demos import Demos, moving_frames
 from leafjax.losses import AdaptationLoss
 
 
@@ -40,8 +40,10 @@ def clip_by_global_norm(tree, max_norm: float):
     return jax.tree.map(lambda x: x * scale, tree)
 
 
-def make_adapt(policy_mean: Callable, loss: AdaptationLoss, grad_clip: float, first_order: bool):
-    """Returns ``adapt(meta, demos [K, T, ...], steps) -> theta'`` (``steps`` static)."""
+def make_adapt(policy_mean: Callable, loss: AdaptationLoss, grad_clip: float, first_order: bool,
+               min_action: float = 0.0):
+    """Returns ``adapt(meta, demos [K, T, ...], steps) -> theta'`` (``steps`` static); the inner
+    loss sees only the demo frames whose action norm exceeds ``min_action`` (0: every frame)."""
 
     def inner_loss(theta, phi, demo: Demos) -> jax.Array:
         return loss.value(phi, demo, policy_mean(theta, demo.obs))
@@ -50,6 +52,7 @@ def make_adapt(policy_mean: Callable, loss: AdaptationLoss, grad_clip: float, fi
         n_alpha = jax.tree.leaves(meta.alpha)[0].shape[0]
         if steps > n_alpha:
             raise ValueError(f"{steps} inner steps asked for, but alpha was meta-learned for {n_alpha}")
+        demos = moving_frames(demos, min_action)
         n_demos = demos.mask.shape[0]
 
         def step(theta, xs):

@@ -75,6 +75,10 @@ class Config:
     """initial value of every per-parameter inner learning rate alpha"""
     inner_grad_clip: float = 1.0
     """global-norm clip of each inner gradient"""
+    inner_min_action: float = 0.0
+    """demo frames whose action norm is at most this are left out of the inner loss (0: every
+    frame).  Once the demonstrator has stopped, its frames say only where it stopped, which a bias
+    moves off the goal; the moving frames say which way it went (README, Fig. 4)"""
     first_order: bool = False
     """drop second-order terms of the meta-gradient (ablation only)"""
     loss_hidden: int = 64

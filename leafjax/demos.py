@@ -62,6 +62,15 @@ class Demos:
     mask: jax.Array  # [..., K, T] bool, False past a truncation
 
 
+def moving_frames(demos: Demos, min_action: float) -> Demos:
+    """``demos`` with the frames whose action norm is at most ``min_action`` masked out (0: as is).
+    A demo with no such frame left gives the inner loss nothing: that inner step leaves theta be."""
+    if min_action <= 0.0:
+        return demos
+    moving = jnp.linalg.norm(demos.actions, axis=-1) > min_action
+    return demos.replace(mask=demos.mask & moving)
+
+
 @struct.dataclass
 class DemoSet:
     """Tasks with their demos, as stored in folds: leading axis N tasks."""

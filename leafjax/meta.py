@@ -72,7 +72,8 @@ class Learner:
         self.layout = policy_layout(cfg, family)
         self.policy_mean = networks.make_policy(family.action_size, cfg.hidden, cfg.mean_init_scale, cfg.mask_obs,
                                                 self.layout)
-        self.adapt = make_adapt(self.policy_mean, self.loss, cfg.inner_grad_clip, cfg.first_order)
+        self.adapt = make_adapt(self.policy_mean, self.loss, cfg.inner_grad_clip, cfg.first_order,
+                                cfg.inner_min_action)
         self.optimizer = optax.chain(
             optax.clip_by_global_norm(cfg.meta_grad_clip),
             optax.adamw(meta_lr_schedule(cfg), weight_decay=cfg.weight_decay),

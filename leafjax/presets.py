@@ -25,10 +25,12 @@ PRESETS: dict[str, tuple[Config, str]] = {
         "Table 1, point_nav: LeaF from demos biased by 10 cm",
     ),
     # The slots policy (as reacher's): meta-trained on perfect demos, the MLP copied the demos' end point, so any
-    # test-time bias over 2 cm sank it to ~5% (Fig. 4, README); with slots the adapted scores pick the nearer target
+    # test-time bias over 2 cm sank it to ~5% (Fig. 4, README); with slots the adapted scores pick the nearer target.
+    # The inner loss skips the frames where the demonstrator stands still (82% of them): with a biased demo they
+    # point at neither target, and picked the wrong one at 10 cm more often than a coin would (README, Fig. 4)
     "point_nav-perfect": (
         Config(data=DataConfig(family="point_nav", flaw="perfect"), method="leaf-metric", iterations=200,
-               policy="slots", **_FAST_2D),
+               policy="slots", inner_min_action=0.1, **_FAST_2D),
         "Figs. 4 and 5: point_nav from perfect demos (every method ~100% in the paper)",
     ),
     "point_nav-truncated": (

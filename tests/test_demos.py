@@ -45,6 +45,14 @@ def test_noisy_action_is_clipped_and_zero_noise_is_identity():
     assert 0.3 < float(noisy.std()) < 1.0
 
 
+def test_moving_frames_masks_the_still_frames_and_zero_keeps_all():
+    # action norms 0.5, 0.1 (at the threshold: masked), 0.05, and 1.0 on a frame already masked
+    d = demos.Demos(obs=jnp.zeros((4, 1)), actions=jnp.array([[0.3, 0.4], [0.06, 0.08], [0.0, 0.05], [1.0, 0.0]]),
+                    mask=jnp.array([True, True, True, False]))
+    np.testing.assert_array_equal(demos.moving_frames(d, 0.1).mask, [True, False, False, False])
+    assert demos.moving_frames(d, 0.0) is d
+
+
 def test_truncate_zeroes_and_masks_the_tail():
     d = demos.Demos(obs=jnp.arange(5.0)[:, None] + 1, actions=jnp.arange(5.0)[:, None] + 10,
                     mask=jnp.ones(5, bool))

@@ -55,3 +55,21 @@ def test_adapted_policy_depends_on_phi(name):
 
     g = jax.grad(out)(phi)
     assert sum(float(jnp.sum(x**2)) for x in jax.tree.leaves(g)) > 0.0
+
+
+def test_inner_min_action_adapts_as_on_the_moving_frames_alone():
+    """make_adapt(min_action=m) gives the theta' that adapting on the demo with its still frames
+    masked gives, and differs from adapting on every frame."""
+    hidden = (8,)
+    mean = make_policy(ACT, hidden, 0.1, ())
+    theta = init_policy(jax.random.PRNGKey(3), OBS, ACT, hidden, 0.1, -1.0)
+    d = demo(jax.random.PRNGKey(5))
+    d = d.replace(actions=d.actions.at[1].set(0.01))  # frame 1 is still
+    params = MetaParams(theta=theta, alpha=init_alpha(theta, 2, 0.1), phi={})
+    moving = make_adapt(mean, LOSSES["l2"], 10.0, False, min_action=0.1)(params, jax.tree.map(lambda x: x[None], d), 2)
+    masked = d.replace(mask=d.mask.at[1].set(False))
+    by_hand = make_adapt(mean, LOSSES["l2"], 10.0, False)(params, jax.tree.map(lambda x: x[None], masked), 2)
+    every = make_adapt(mean, LOSSES["l2"], 10.0, False)(params, jax.tree.map(lambda x: x[None], d), 2)
+    for a, b, c in zip(jax.tree.leaves(moving), jax.tree.leaves(by_hand), jax.tree.leaves(every)):
+        np.testing.assert_allclose(a, b, rtol=1e-6)
+    assert any(not np.allclose(a, c) for a, c in zip(jax.tree.leaves(moving), jax.tree.leaves(every)))

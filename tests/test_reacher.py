@@ -115,3 +115,18 @@ def test_miss_analysis_of_the_shipped_run_is_consistent():
     assert distance.shape == (20, 50) and miss.shape == separation.shape == (20, 2)
     np.testing.assert_allclose(np.linalg.norm(miss, axis=1), distance[:, -1], rtol=1e-4)
     assert np.mean(distance[:, -1] < distance[:, 0]) >= 0.8
+
+
+def test_slot_choice_of_the_shipped_run_is_consistent():
+    """experiments.slot_choice on the shipped seed 0: with two slots the goal's weight is the largest
+    exactly when it is over one half, the adapted scores choose the goal in most episodes, and the
+    episodes where they choose it succeed more often than the others."""
+    from experiments.slot_choice import slot_choice
+
+    goal_weight, right, success = slot_choice("checkpoints/table1/reacher/leaf-metric/seed0", None, None, 40)
+    assert goal_weight.shape == right.shape == success.shape == (40,)
+    np.testing.assert_array_equal(right, goal_weight > 0.5)
+    assert right.mean() >= 0.7
+    assert success[right].mean() >= 0.7
+    if (~right).any():
+        assert success[right].mean() > success[~right].mean()
