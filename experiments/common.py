@@ -18,6 +18,37 @@ from tasks.registry import make
 RESULTS = Path("results")
 
 
+def adapted_episodes(run_dir, episodes: int, measure, demos_path=None, fold=None):
+    """Runs ``measure(learner, theta', task, traj)`` on ``episodes`` mean-action episodes of a run's
+    adapted policy (episode e on task e mod N of the fold, as eval.py deals them; default: the run's
+    held-out fold of its own demos) and returns its outputs as numpy arrays ``[episodes, ...]``.
+    The diagnostics (reacher_misses, slot_choice) share this; ``learner_for`` names the config."""
+    import jax
+    import jax.numpy as jnp
+
+    from leafjax.checkpoint import read_config
+    from leafjax.demos import load_fold
+    from leafjax.evaluate import adapted_theta, eval_dataset, learner_for, restore_params
+    from leafjax.rollout import rollout
+
+    cfg = read_config(run_dir)
+    learner = learner_for(cfg)
+    params, _ = restore_params(learner, [run_dir], [cfg], log=lambda *_: None)
+    params = jax.tree.map(lambda x: x[0], params)  # None for bc-few: adapted_theta fits from scratch
+    data = load_fold(eval_dataset(cfg, learner.family, demos_path),
+                     cfg.heldout_fold if fold is None else fold, learner.family)
+
+    def one(i, key):
+        demos, task = jax.tree.map(lambda x: x[i], (data.demos, data.task))
+        theta = adapted_theta(learner, params, demos, cfg.inner_steps, key)  # every method, as eval.py
+        traj = rollout(learner.family, learner.policy_mean, theta, task, key, 1, deterministic=True)
+        return measure(learner, theta, task, traj)
+
+    idx = jnp.arange(episodes) % data.n_tasks
+    out = jax.jit(jax.vmap(one))(idx, jax.random.split(jax.random.PRNGKey(0), episodes))
+    return tuple(np.asarray(x) for x in out)
+
+
 def seed_dirs(root: Path, seeds) -> list[Path]:
     return [Path(root) / f"seed{s}" for s in seeds]
 

@@ -12,38 +12,26 @@ from __future__ import annotations
 
 import argparse
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 
+from experiments.common import adapted_episodes
 from leafjax.checkpoint import read_config
-from leafjax.demos import load_fold
-from leafjax.evaluate import adapted_theta, eval_dataset, learner_for, restore_params
-from leafjax.rollout import rollout
 
 STEPS = (5, 10, 15, 20, 30, 40, 49)
 
 
 def final_misses(run_dir: str, episodes: int):
     """Goal distance ``[episodes, T]`` (cm), final miss ``[episodes, 2]`` (cm) and goal->distractor ``[episodes, 2]``."""
-    cfg = read_config(run_dir)
-    if cfg.data.family != "reacher":
-        raise SystemExit(f"{run_dir}: a {cfg.data.family} run; this looks at reacher runs")
-    learner = learner_for(cfg)
-    params, _ = restore_params(learner, [run_dir], [cfg], log=lambda *_: None)
-    params = jax.tree.map(lambda x: x[0], params)  # None for bc-few: adapted_theta fits from scratch
-    fold = load_fold(eval_dataset(cfg, learner.family), cfg.heldout_fold, learner.family)
+    family = read_config(run_dir).data.family
+    if family != "reacher":
+        raise SystemExit(f"{run_dir}: a {family} run; this looks at reacher runs")
 
-    def one(i, key):
-        demos, task = jax.tree.map(lambda x: x[i], (fold.demos, fold.task))
-        theta = adapted_theta(learner, params, demos, cfg.inner_steps, key)  # every method, as eval.py
-        traj = rollout(learner.family, learner.policy_mean, theta, task, key, 1, deterministic=True)
+    def measure(learner, theta, task, traj):
         miss = learner.family.effector(traj.obs[:, 0])[:, :2] - task.goal  # fingertip - goal (m), [T, 2]
         return jnp.linalg.norm(miss, axis=-1), miss[-1], task.targets[1 - task.goal_idx] - task.goal
 
-    idx = jnp.arange(episodes) % fold.n_tasks
-    out = jax.jit(jax.vmap(one))(idx, jax.random.split(jax.random.PRNGKey(0), episodes))
-    return [100 * np.asarray(x) for x in out]
+    return [100 * x for x in adapted_episodes(run_dir, episodes, measure)]
 
 
 def main() -> None:

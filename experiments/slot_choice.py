@@ -13,15 +13,12 @@ from __future__ import annotations
 
 import argparse
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 
+from experiments.common import adapted_episodes
 from leafjax import networks
 from leafjax.checkpoint import read_config
-from leafjax.demos import load_fold
-from leafjax.evaluate import adapted_theta, eval_dataset, learner_for, restore_params
-from leafjax.rollout import rollout
 
 
 def slot_choice(run_dir: str, demos_path: str | None, fold_index: int | None, episodes: int):
@@ -29,23 +26,12 @@ def slot_choice(run_dir: str, demos_path: str | None, fold_index: int | None, ep
     cfg = read_config(run_dir)
     if cfg.policy != "slots":
         raise SystemExit(f"{run_dir}: a {cfg.policy} policy; this looks at slots-policy runs")
-    learner = learner_for(cfg)
-    params, _ = restore_params(learner, [run_dir], [cfg], log=lambda *_: None)
-    params = jax.tree.map(lambda x: x[0], params)
-    fold = load_fold(eval_dataset(cfg, learner.family, demos_path),
-                     cfg.heldout_fold if fold_index is None else fold_index, learner.family)
-    scorer = networks.score_module(cfg.hidden, cfg.mean_init_scale)
 
-    def one(i, key):
-        demos, task = jax.tree.map(lambda x: x[i], (fold.demos, fold.task))
-        theta = adapted_theta(learner, params, demos, cfg.inner_steps, key)
-        traj = rollout(learner.family, learner.policy_mean, theta, task, key, 1, deterministic=True)
-        weights = networks.slot_weights(scorer, theta["score"], traj.obs[-1, 0], learner.layout)
+    def measure(learner, theta, task, traj):
+        weights = networks.make_slot_weights(cfg.hidden, cfg.mean_init_scale, learner.layout)(theta, traj.obs[-1, 0])
         return weights[task.goal_idx], jnp.argmax(weights) == task.goal_idx, traj.success[0]
 
-    idx = jnp.arange(episodes) % fold.n_tasks
-    out = jax.jit(jax.vmap(one))(idx, jax.random.split(jax.random.PRNGKey(0), episodes))
-    return tuple(np.asarray(x) for x in out)
+    return adapted_episodes(run_dir, episodes, measure, demos_path, fold_index)
 
 
 def main() -> None:

@@ -81,6 +81,12 @@ def slot_weights(score_mlp: MLP, score_params, obs: jax.Array, layout) -> jax.Ar
     return jax.nn.softmax(score_mlp.apply(score_params, keys)[..., 0], axis=-1)
 
 
+def make_slot_weights(hidden, mean_init_scale: float, layout):
+    """Returns ``weights(theta, obs [..., obs]) -> [..., n_slots]``, the slots policy's mixing weights."""
+    scorer = score_module(hidden, mean_init_scale)
+    return lambda theta, obs: slot_weights(scorer, theta["score"], obs, layout)
+
+
 def make_policy(act_size: int, hidden, mean_init_scale: float, mask_obs=(), layout=None):
     """Returns ``mean(theta, obs [..., obs]) -> [..., act]``; ``mask_obs`` dims are zeroed first.
 
@@ -89,12 +95,12 @@ def make_policy(act_size: int, hidden, mean_init_scale: float, mask_obs=(), layo
     if layout is None:
         mean = lambda theta, obs: module.apply(theta["mlp"], obs)
     else:
-        scorer = score_module(hidden, mean_init_scale)
+        weights_of = make_slot_weights(hidden, mean_init_scale, layout)
         inputs = jnp.asarray(layout.inputs)  # [n_slots, slot_in]
 
         def mean(theta, obs):
             actions = module.apply(theta["mlp"], jnp.take(obs, inputs, axis=-1))  # [..., n_slots, act]
-            weights = slot_weights(scorer, theta["score"], obs, layout)
+            weights = weights_of(theta, obs)
             return jnp.sum(weights[..., None] * actions, axis=-2)
 
     if not mask_obs:
