@@ -1,6 +1,6 @@
 """Wall time until held-out success first reaches a target (0.95), compile and dataset included.
 
-    python -m bench.time_to_success --preset point_nav-biased [--target 0.95] [--eval-every 10]
+    python -m bench.time_to_success --preset point_nav-biased [--method M] [--target 0.95] [--eval-every 10]
                                     [--episodes 200] [--max-seconds 210] [--data-dir DIR]
 
 Trains the preset as ``train.py`` does (the trainer's jitted step, sharded when there are
@@ -31,6 +31,7 @@ from bench.common import Results, device_name
 from leafjax import demos, evaluate, sharding
 from leafjax.demos import dataset_name
 from leafjax.meta import Learner
+from leafjax.methods import get_method
 from leafjax.presets import PRESETS, get_preset
 from leafjax.trainer import dataset_path, fold_in_seeds, jit_train_step, stack, training_set
 from tasks.registry import make
@@ -104,6 +105,7 @@ def train_until(cfg, args, clock: Clock, results: Results) -> dict:
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--preset", default="point_nav-biased")
+    p.add_argument("--method", help="another method than the preset's (e.g. leaf-critic on door-gesture)")
     p.add_argument("--target", type=float, default=0.95, help="held-out success rate to reach")
     p.add_argument("--eval-every", type=int, default=10, help="iterations between held-out evaluations")
     p.add_argument("--episodes", type=int, default=200, help="held-out episodes per evaluation")
@@ -113,13 +115,15 @@ def main(argv=None):
     p.add_argument("--out", type=Path, help="JSON path (default bench/results/time_to_success_<preset>.json)")
     args = p.parse_args(argv)
     clock = Clock()
-    name = f"time_to_success_{args.preset}"
+    name = f"time_to_success_{args.preset}" + (f"_{args.method}" if args.method else "")
     if args.preset not in PRESETS:
         print(f"SKIPPED: preset {args.preset!r} does not exist (yet); known: {', '.join(PRESETS)}")
         print("wrote", Results(name, args.out, preset=args.preset, status="preset missing").write())
         return 0
     with tempfile.TemporaryDirectory() as tmp:
         cfg = dataclasses.replace(get_preset(args.preset, args.iterations), data_dir=args.data_dir or tmp)
+        if args.method:
+            cfg = dataclasses.replace(cfg, method=get_method(args.method).name)
         results = Results(name, args.out, preset=args.preset, target=args.target, episodes=args.episodes,
                           eval_every=args.eval_every, config=dataclasses.asdict(cfg))
         print(f"device {device_name()} x {jax.device_count()}; {args.preset} ({cfg.method}, {cfg.iterations} "

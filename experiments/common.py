@@ -19,7 +19,7 @@ RESULTS = Path("results")
 
 
 def adapted_episodes(run_dir, episodes: int, measure, demos_path=None, fold=None):
-    """Runs ``measure(learner, theta', task, traj)`` on ``episodes`` mean-action episodes of a run's
+    """Runs ``measure(learner, theta', task, traj, demos)`` on ``episodes`` mean-action episodes of a run's
     adapted policy (episode e on task e mod N of the fold, as eval.py deals them; default: the run's
     held-out fold of its own demos) and returns its outputs as numpy arrays ``[episodes, ...]``.
     The diagnostics (reacher_misses, slot_choice) share this; ``learner_for`` names the config."""
@@ -42,7 +42,7 @@ def adapted_episodes(run_dir, episodes: int, measure, demos_path=None, fold=None
         demos, task = jax.tree.map(lambda x: x[i], (data.demos, data.task))
         theta = adapted_theta(learner, params, demos, cfg.inner_steps, key)  # every method, as eval.py
         traj = rollout(learner.family, learner.policy_mean, theta, task, key, 1, deterministic=True)
-        return measure(learner, theta, task, traj)
+        return measure(learner, theta, task, traj, demos)
 
     idx = jnp.arange(episodes) % data.n_tasks
     out = jax.jit(jax.vmap(one))(idx, jax.random.split(jax.random.PRNGKey(0), episodes))

@@ -27,7 +27,7 @@ def final_misses(run_dir: str, episodes: int):
     if family != "reacher":
         raise SystemExit(f"{run_dir}: a {family} run; this looks at reacher runs")
 
-    def measure(learner, theta, task, traj):
+    def measure(learner, theta, task, traj, _demos):
         miss = learner.family.effector(traj.obs[:, 0])[:, :2] - task.goal  # fingertip - goal (m), [T, 2]
         return jnp.linalg.norm(miss, axis=-1), miss[-1], task.targets[1 - task.goal_idx] - task.goal
 

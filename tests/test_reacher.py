@@ -123,10 +123,29 @@ def test_slot_choice_of_the_shipped_run_is_consistent():
     episodes where they choose it succeed more often than the others."""
     from experiments.slot_choice import slot_choice
 
-    goal_weight, right, success = slot_choice("checkpoints/table1/reacher/leaf-metric/seed0", None, None, 40)
-    assert goal_weight.shape == right.shape == success.shape == (40,)
+    goal_weight, right, success, ends, targets, goal_idx = slot_choice(
+        "checkpoints/table1/reacher/leaf-metric/seed0", None, None, 40)
+    assert goal_weight.shape == right.shape == success.shape == goal_idx.shape == (40,)
+    assert ends.shape == (40, 2) and targets.shape == (40, 2, 2)
+    # biased demos end near goal + the dataset's bias (10 cm), within the arm's reach and the expert's noise
+    bias = np.median(ends - targets[np.arange(40), goal_idx], axis=0)
+    assert 0.07 < np.linalg.norm(bias) < 0.13
     np.testing.assert_array_equal(right, goal_weight > 0.5)
     assert right.mean() >= 0.7
     assert success[right].mean() >= 0.7
     if (~right).any():
         assert success[right].mean() > success[~right].mean()
+
+
+def test_end_rules_by_hand():
+    """Demos that end 8 cm to the right of the goal: the nearest end is the distractor in the first
+    episode (it lies 2 cm from the end), the goal in the others; subtracting the fold's median
+    offset (8 cm) finds the goal in all three."""
+    from experiments.slot_choice import end_rules
+
+    targets = np.array([[[0.0, 0.0], [0.1, 0.0]], [[0.3, 0.3], [0.0, 0.3]], [[-0.2, 0.0], [0.2, 0.0]]])
+    goal_idx = np.array([0, 0, 1])
+    ends = targets[np.arange(3), goal_idx] + np.array([0.08, 0.0])
+    rules = end_rules(ends, targets, goal_idx)
+    np.testing.assert_array_equal(rules["nearest end"], [False, True, True])
+    np.testing.assert_array_equal(rules["bias-corrected"], [True, True, True])
