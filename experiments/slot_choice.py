@@ -40,6 +40,14 @@ def nearest_target(points: np.ndarray, targets: np.ndarray) -> np.ndarray:
     return np.argmin(np.linalg.norm(targets - points[:, None], axis=-1), axis=-1)
 
 
+def goal_separation(targets: np.ndarray, goal_idx: np.ndarray) -> np.ndarray:
+    """Distance from the goal to the nearest other target, ``[E]``: targets ``[E, n, 2]``."""
+    goals = targets[np.arange(len(goal_idx)), goal_idx]
+    d = np.linalg.norm(targets - goals[:, None], axis=-1)
+    d[np.arange(len(goal_idx)), goal_idx] = np.inf
+    return d.min(axis=-1)
+
+
 def end_rules(ends: np.ndarray, targets: np.ndarray, goal_idx: np.ndarray) -> dict:
     """Whether the nearest-end and the bias-corrected rule (module docstring) choose the goal, ``[E]`` each."""
     goals = targets[np.arange(len(goal_idx)), goal_idx]
@@ -74,9 +82,12 @@ def main() -> None:
                                                                        args.episodes)
     print(f"{args.episodes} episodes: success {success.mean():.3f}; the goal's weight is the largest in "
           f"{right.mean():.3f}; its 10/50/90%: {np.percentile(goal_weight, [10, 50, 90]).round(3)}")
+    separation = goal_separation(targets, goal_idx)
+    print(f"  median goal-to-other-target distance over the episodes: {100 * np.median(separation):.1f} cm")
     for name, chosen in (("right", right), ("wrong", ~right)):
         if chosen.any():
-            print(f"  success when the choice is {name}: {success[chosen].mean():.3f} ({chosen.sum()} episodes)")
+            print(f"  success when the choice is {name}: {success[chosen].mean():.3f} ({chosen.sum()} episodes; "
+                  f"median goal-to-other-target distance {100 * np.median(separation[chosen]):.1f} cm)")
     for name, rule in end_rules(ends, targets, goal_idx).items():
         print(f"  the {name} rule chooses the goal in {rule.mean():.3f}; the adapted scores are right or wrong with it in "
               f"{np.mean(rule == right):.3f}")

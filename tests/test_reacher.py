@@ -141,7 +141,7 @@ def test_end_rules_by_hand():
     """Demos that end 8 cm to the right of the goal: the nearest end is the distractor in the first
     episode (it lies 2 cm from the end), the goal in the others; subtracting the fold's median
     offset (8 cm) finds the goal in all three."""
-    from experiments.slot_choice import end_rules
+    from experiments.slot_choice import end_rules, goal_separation
 
     targets = np.array([[[0.0, 0.0], [0.1, 0.0]], [[0.3, 0.3], [0.0, 0.3]], [[-0.2, 0.0], [0.2, 0.0]]])
     goal_idx = np.array([0, 0, 1])
@@ -149,3 +149,4 @@ def test_end_rules_by_hand():
     rules = end_rules(ends, targets, goal_idx)
     np.testing.assert_array_equal(rules["nearest end"], [False, True, True])
     np.testing.assert_array_equal(rules["bias-corrected"], [True, True, True])
+    np.testing.assert_allclose(goal_separation(targets, goal_idx), [0.1, 0.3, 0.4])
