@@ -40,18 +40,21 @@ def nearest_target(points: np.ndarray, targets: np.ndarray) -> np.ndarray:
     return np.argmin(np.linalg.norm(targets - points[:, None], axis=-1), axis=-1)
 
 
+def goal_positions(targets: np.ndarray, goal_idx: np.ndarray) -> np.ndarray:
+    """Each episode's goal ``[E, 2]``: targets ``[E, n, 2]``, goal_idx ``[E]``."""
+    return targets[np.arange(len(goal_idx)), goal_idx]
+
+
 def goal_separation(targets: np.ndarray, goal_idx: np.ndarray) -> np.ndarray:
     """Distance from the goal to the nearest other target, ``[E]``: targets ``[E, n, 2]``."""
-    goals = targets[np.arange(len(goal_idx)), goal_idx]
-    d = np.linalg.norm(targets - goals[:, None], axis=-1)
+    d = np.linalg.norm(targets - goal_positions(targets, goal_idx)[:, None], axis=-1)
     d[np.arange(len(goal_idx)), goal_idx] = np.inf
     return d.min(axis=-1)
 
 
 def end_rules(ends: np.ndarray, targets: np.ndarray, goal_idx: np.ndarray) -> dict:
     """Whether the nearest-end and the bias-corrected rule (module docstring) choose the goal, ``[E]`` each."""
-    goals = targets[np.arange(len(goal_idx)), goal_idx]
-    bias = np.median(ends - goals, axis=0)
+    bias = np.median(ends - goal_positions(targets, goal_idx), axis=0)
     return {"nearest end": nearest_target(ends, targets) == goal_idx,
             "bias-corrected": nearest_target(ends - bias, targets) == goal_idx}
 
