@@ -97,6 +97,11 @@ class Config:
     meta_lr_final: float = 1.0
     """the meta learning rate at the last iteration, as a fraction of meta_lr (cosine decay over the
     run's iterations x n_meta updates); 1.0 keeps it constant"""
+    meta_lr_drop_at: int = 0
+    """from this iteration on, the meta learning rate is ``meta_lr_drop`` times what it was (0: never).
+    A step down once training success has plateaued: reacher's rose from 0.80 to 0.86 (README)"""
+    meta_lr_drop: float = 1.0
+    """the factor of that step down, in (0, 1]"""
     weight_decay: float = 1e-4
     meta_grad_clip: float = 1.0
     ppo_clip: float = 0.2

@@ -175,14 +175,18 @@ class Learner:
         return MetaBatch(demos=demos, obs=traj.obs, actions=traj.actions, logp_old=traj.logp,
                          advantages=jax.vmap(self.advantages)(traj), perfect=perfect)
 
-    def meta_updates(self, params: MetaParams, opt_state, batch: MetaBatch):
-        """``n_meta`` AdamW steps on the outer loss (each re-adapts): ((params, opt_state), per-step
+    def meta_updates(self, params: MetaParams, opt_state, batch: MetaBatch, iteration=0):
+        """``n_meta`` AdamW steps on the outer loss (each re-adapts) at ``iteration`` (it sets the
+        step-down of the rate, :func:`meta_lr_factor`): ((params, opt_state), per-step
         (loss, aux, grad_norm) with a leading axis n_meta)."""
+        factor = meta_lr_factor(self.cfg, iteration)
 
         def update(carry, _):
             params, opt_state = carry
             (loss, aux), grads = jax.value_and_grad(self.outer_loss, has_aux=True)(params, batch)
             updates, opt_state = self.optimizer.update(grads, opt_state, params)
+            if factor is not None:
+                updates = jax.tree.map(lambda u: factor * u, updates)
             return (optax.apply_updates(params, updates), opt_state), (loss, aux, optax.tree.norm(grads))
 
         return jax.lax.scan(update, (params, opt_state), None, length=self.cfg.n_meta)
@@ -203,7 +207,8 @@ class Learner:
             traj, pre = shard(self.rollout_tasks(self.adapt_tasks(state.params, demos), state.params.theta, tasks,
                                                  key_roll))
             batch = shard(self.meta_batch(demos, perfect, traj))
-            (params, opt_state), (loss, aux, grad_norm) = self.meta_updates(state.params, state.opt_state, batch)
+            (params, opt_state), (loss, aux, grad_norm) = self.meta_updates(state.params, state.opt_state, batch,
+                                                                              state.step)
             metrics = {
                 "train_success": traj.success.mean(),
                 "pre_success": pre.success.mean(),
@@ -260,9 +265,21 @@ def meta_lr_schedule(cfg: Config):
     optimiser state, so a constant rate stays a float and older checkpoints keep their layout)."""
     if not 0.0 <= cfg.meta_lr_final <= 1.0:
         raise BadInput(f"--meta-lr-final {cfg.meta_lr_final}: must be in [0, 1] (a fraction of --meta-lr)")
+    if not 0.0 < cfg.meta_lr_drop <= 1.0:
+        raise BadInput(f"--meta-lr-drop {cfg.meta_lr_drop}: must be in (0, 1] (a fraction of the rate)")
     if cfg.meta_lr_final == 1.0:
         return cfg.meta_lr
     return optax.cosine_decay_schedule(cfg.meta_lr, cfg.iterations * cfg.n_meta, alpha=cfg.meta_lr_final)
+
+
+def meta_lr_factor(cfg: Config, iteration):
+    """The meta learning rate's step-down at ``iteration`` (0-based, a traced int): ``meta_lr_drop``
+    from ``meta_lr_drop_at`` on, else 1; None when the config has no step-down.  It scales AdamW's
+    whole update, weight decay included, as a lower rate would, and leaves the optimiser state's
+    layout alone, so a run can be resumed with it from a checkpoint written without it."""
+    if cfg.meta_lr_drop_at <= 0 or cfg.meta_lr_drop == 1.0:
+        return None
+    return jnp.where(iteration >= cfg.meta_lr_drop_at, cfg.meta_lr_drop, 1.0)
 
 
 def alpha_stats(alpha) -> dict:

@@ -176,3 +176,26 @@ def test_meta_lr_decays_on_a_cosine_to_its_final_fraction(tiny_cfg):
     assert meta_lr_schedule(dataclasses.replace(cfg, meta_lr_final=1.0)) == 0.01
     with pytest.raises(ValueError, match="meta-lr-final 1.5: must be in"):
         meta_lr_schedule(dataclasses.replace(cfg, meta_lr_final=1.5))
+
+
+def test_meta_lr_steps_down_from_its_iteration(setup):
+    """meta_lr_drop_at = 3, meta_lr_drop = 0.1: the factor is 1 before iteration 3 and 0.1 from it on,
+    where the updates are those of a run at a tenth of the rate (same optimiser state layout, so a
+    run written without the step-down resumes with it)."""
+    from leafjax.meta import meta_lr_factor
+
+    cfg, family, learner, params, batch = setup
+    drop = dataclasses.replace(cfg, meta_lr_drop_at=3, meta_lr_drop=0.1)
+    assert meta_lr_factor(cfg, 5) is None
+    np.testing.assert_allclose([meta_lr_factor(drop, i) for i in (0, 2, 3, 9)], [1.0, 1.0, 0.1, 0.1])
+    dropping = Learner(drop, family)
+    tenth = Learner(dataclasses.replace(cfg, meta_lr=0.1 * cfg.meta_lr), family)
+    opt_state = learner.optimizer.init(params)
+    assert jax.tree.structure(dropping.optimizer.init(params)) == jax.tree.structure(opt_state)
+    (dropped, _), _ = jax.jit(dropping.meta_updates)(params, opt_state, batch, jnp.int32(3))
+    (slow, _), _ = tenth.meta_updates(params, opt_state, batch)
+    for a, b in zip(jax.tree.leaves(dropped), jax.tree.leaves(slow)):
+        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-8)
+    assert max(float(jnp.abs(a - b).max()) for a, b in zip(jax.tree.leaves(dropped), jax.tree.leaves(params))) > 0
+    with pytest.raises(ValueError, match="meta-lr-drop 0.0: must be in"):
+        Learner(dataclasses.replace(drop, meta_lr_drop=0.0), family)
