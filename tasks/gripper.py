@@ -323,6 +323,15 @@ class GripperFamily(TaskFamily):
         """The grasp centre ``[..., 3]``: the observation's first three entries, rescaled."""
         return obs[..., :3] / OBS_SCALE
 
+    def obs_objects(self, obs: jax.Array) -> jax.Array:
+        """Handle and box centres ``[..., n_doors + n_boxes, 3]`` (m), read back from the observation."""
+        n = self.n_doors + self.n_boxes
+        return obs[..., 8 : 8 + 3 * n].reshape(obs.shape[:-1] + (n, 3)) / OBS_SCALE
+
+    def obs_closure(self, obs: jax.Array) -> jax.Array:
+        """The fingers' closure ``[...]`` (m, as ``closure``), read back from the observation."""
+        return obs[..., 6] * FINGER_TRAVEL
+
     def closure(self, data: mjx.Data) -> jax.Array:
         """Mean finger travel from fully open [] (m); ``FINGER_TRAVEL`` is fully closed."""
         return jnp.mean(data.qpos[self._fingers_q])

@@ -167,14 +167,7 @@ def _episodes(labels, prefix):
 
 def _obs_slices(family):
     """Slices of the observation: gripper pos, object positions [n_objects, 3] (in metres)."""
-    n_obj = family.n_doors + family.n_boxes
-
-    def split(obs):
-        pos = obs[..., 0:3] / G.OBS_SCALE
-        objects = obs[..., 8 : 8 + 3 * n_obj].reshape(obs.shape[:-1] + (n_obj, 3)) / G.OBS_SCALE
-        return pos, objects
-
-    return split
+    return lambda obs: (np.asarray(family.effector(obs)), np.asarray(family.obs_objects(obs)))
 
 
 @pytest.mark.parametrize("name,size", [("door", 26), ("pick", 26), ("mixed", 44)])
@@ -210,11 +203,15 @@ def test_closed_gripper_carries_box_and_open_one_does_not():
         pos, objects = split(rollout.obs[e])
         start = np.asarray(tasks.box_pos[e, 0])
         lift = objects[-1, 0, 2] - start[2]
+        closure = float(family.obs_closure(rollout.obs[e, -1]))
         if should_lift:
             assert lift > 0.08, lift
             assert np.linalg.norm(objects[-1, 0] - pos[-1]) < 0.015
+            # the closed fingers stopped on the box: its width, inside box_in_hand's squeeze window
+            assert G.CLOSURE_ON_BOX - 0.01 < closure < G.CLOSURE_ON_BOX + 0.008, closure
         else:
             assert abs(lift) < 0.01, lift
+            assert closure < G.FINGERS_OPEN, closure
 
 
 def test_pulled_handle_opens_its_door_only_at_a_non_default_layout():
