@@ -17,7 +17,9 @@ import argparse
 import numpy as np
 
 from experiments.common import adapted_episodes
+from leafjax.checkpoint import read_config
 from tasks import gripper
+from tasks.registry import make
 
 LIFTED = 0.01  # m: a box this far above its start counts as lifted
 
@@ -69,13 +71,10 @@ def main(argv=None) -> dict:
     def measure(learner, theta, task, traj, demos):
         return traj.obs[:, 0], traj.success[0], task.goal_idx
 
-    obs, success, goal = adapted_episodes(args.run_dir, args.episodes, measure, args.demos, args.fold)
-    from leafjax.checkpoint import read_config
-    from tasks.registry import make
-
     family = make(read_config(args.run_dir).data.family)
-    if family.n_doors:
+    if getattr(family, "n_doors", 1) or not getattr(family, "n_boxes", 0):
         raise SystemExit(f"{args.run_dir}: a {family.name} run; pick_grasp reads boxes-only (pick) runs")
+    obs, success, goal = adapted_episodes(args.run_dir, args.episodes, measure, args.demos, args.fold)
     out = summary(grasp_stages(family, obs, goal), success)
     print(out)
     return out
