@@ -6,8 +6,8 @@ Adapts on each task's demos of the fold (default: the run's held-out fold; episo
 mod N, as eval.py does), rolls the mean action out, and reads from the observations, per episode:
 how near the grasp centre came to the goal box, the fingers' closure at that moment (``closed
 early``: already past the box's width, so they can no longer close on it), how high the goal box
-and any box were lifted, and how far the goal box ended from its goal location (success also
-needs it held there).  README's pick section quotes it.
+and any box were lifted, and how far the goal box ended from its goal location (at the last
+observation, one step before the end; success also needs it held there).  README's pick section quotes it.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def grasp_stages(family, obs: np.ndarray, goal_box: np.ndarray) -> dict:
         "end_to_goal": np.linalg.norm(boxes[e, -1, goal_box] - goal_place, axis=-1),
         "min_reach": reach.min(axis=1),
         "closure_at_min_reach": closure[e, nearest],
-        "closed_early": closure[e, nearest] > gripper.CLOSURE_ON_BOX + 0.008,
+        "closed_early": closure[e, nearest] > gripper.CLOSURE_ON_BOX + gripper.BOX_SQUEEZE[1],
         "goal_lift": lift[e, :, goal_box].max(axis=1),
         "any_lift": lift.max(axis=(1, 2)),
     }

@@ -263,6 +263,7 @@ SAFE_Z = 0.07  # m: grasp-centre height at which open fingers clear the boxes
 GESTURE_ABOVE = 0.05  # m: the pick gesture hovers this far above the box's top face
 CLOSURE_ON_BAR = FINGER_TRAVEL - HANDLE_RADIUS
 CLOSURE_ON_BOX = FINGER_TRAVEL - BOX_HALF
+BOX_SQUEEZE = (0.01, 0.008)  # m: box_in_hand's closure window, below and above CLOSURE_ON_BOX
 
 
 @struct.dataclass
@@ -360,7 +361,7 @@ class GripperFamily(TaskFamily):
         """[n_boxes] bool: the box is between the fingers, which are closed on it."""
         rel = self.box_pos(data) - self.gripper_pos(data)
         q = self.closure(data)
-        squeezing = (q > CLOSURE_ON_BOX - 0.01) & (q < CLOSURE_ON_BOX + 0.008)
+        squeezing = (q > CLOSURE_ON_BOX - BOX_SQUEEZE[0]) & (q < CLOSURE_ON_BOX + BOX_SQUEEZE[1])
         between = (
             (jnp.abs(rel[:, 0]) < 0.012)
             & (jnp.abs(rel[:, 1]) < BOX_HALF + FINGER_HALF)

@@ -208,7 +208,7 @@ def test_closed_gripper_carries_box_and_open_one_does_not():
             assert lift > 0.08, lift
             assert np.linalg.norm(objects[-1, 0] - pos[-1]) < 0.015
             # the closed fingers stopped on the box: its width, inside box_in_hand's squeeze window
-            assert G.CLOSURE_ON_BOX - 0.01 < closure < G.CLOSURE_ON_BOX + 0.008, closure
+            assert G.CLOSURE_ON_BOX - G.BOX_SQUEEZE[0] < closure < G.CLOSURE_ON_BOX + G.BOX_SQUEEZE[1], closure
         else:
             assert abs(lift) < 0.01, lift
             assert closure < G.FINGERS_OPEN, closure

@@ -22,7 +22,7 @@ def test_grasp_stages_by_hand():
     stages = grasp_stages(family, np.zeros((2, 3, 1)), np.array([1, 1]))
     np.testing.assert_allclose(stages["min_reach"], [0.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(stages["closure_at_min_reach"], [0.025, 0.040])
-    assert 0.025 < gripper.CLOSURE_ON_BOX + 0.008 < 0.040  # so only episode 1 shut its fingers early
+    assert 0.025 < gripper.CLOSURE_ON_BOX + gripper.BOX_SQUEEZE[1] < 0.040  # so only episode 1 shut its fingers early
     assert stages["closed_early"].tolist() == [False, True]
     np.testing.assert_allclose(stages["goal_lift"], [0.02, 0.0], atol=1e-12)
     np.testing.assert_allclose(stages["any_lift"], [0.02, 0.0], atol=1e-12)
