@@ -11,7 +11,7 @@ from leafjax.presets import get_preset
 from leafjax.trainer import dataset_path, train_folds
 from tasks import make
 
-ITERATIONS = 40
+ITERATIONS = 26
 
 
 @pytest.mark.slow

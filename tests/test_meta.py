@@ -18,10 +18,16 @@ def norms(tree):
 
 
 @pytest.fixture(scope="module")
-def setup(tiny_cfg):
+def data8(tiny_cfg):
+    """Eight tasks of the tiny preset's family and flaw, recorded once for this module."""
+    return demos.generate(make(tiny_cfg.data.family), dataclasses.replace(tiny_cfg.data, n_tasks=8))
+
+
+@pytest.fixture(scope="module")
+def setup(tiny_cfg, data8):
     cfg = dataclasses.replace(tiny_cfg, method="leaf-metric")
     family = make(cfg.data.family)
-    data = demos.generate(family, dataclasses.replace(cfg.data, n_tasks=8))
+    data = data8
     learner = Learner(cfg, family)
     params = learner.init_params(jax.random.PRNGKey(0))
     # a nonzero metric-net output layer, so phi's gradient is not trivially structured
@@ -96,11 +102,11 @@ def test_one_inner_step_is_sgd_with_alpha(setup):
         np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-7)
 
 
-def test_train_step_vmaps_over_a_seed_axis(tiny_cfg):
+def test_train_step_vmaps_over_a_seed_axis(tiny_cfg, data8):
     """Several seeds in one call: vmap(train_step) over stacked states equals one run per seed."""
     family = make(tiny_cfg.data.family)
     learner = Learner(tiny_cfg, family)
-    data = demos.generate(family, dataclasses.replace(tiny_cfg.data, n_tasks=8))
+    data = data8
     step = learner.make_train_step(data)
     states = [learner.init_state(s) for s in (0, 1)]
     keys = jnp.stack([jax.random.fold_in(s.key, 0) for s in states])
@@ -113,11 +119,11 @@ def test_train_step_vmaps_over_a_seed_axis(tiny_cfg):
             np.testing.assert_allclose(a, b[i], rtol=1e-4, atol=1e-6)
 
 
-def test_train_step_compiles_once(tiny_cfg):
+def test_train_step_compiles_once(tiny_cfg, data8):
     """No retrace after the first iteration (a weak-typed leaf in the initial state once caused one)."""
     family = make(tiny_cfg.data.family)
     learner = Learner(tiny_cfg, family)
-    data = demos.generate(family, dataclasses.replace(tiny_cfg.data, n_tasks=8))
+    data = data8
     step = jax.jit(learner.make_train_step(data), donate_argnums=0)
     state = learner.init_state(0)
     for it in range(3):
@@ -136,11 +142,11 @@ def test_meta_imitation_gradient_reaches_the_linear_loss(setup):
     assert np.isfinite(float(loss)) and all(v > 1e-8 for v in n.values()), n
 
 
-def test_meta_imitation_learns_the_same_with_any_env_count(tiny_cfg):
+def test_meta_imitation_learns_the_same_with_any_env_count(tiny_cfg, data8):
     """Meta-imitation's outer objective uses no rollout, so it steps one episode per task (for the
     success log) whatever ``envs_per_task`` says, and its parameters do not depend on it."""
     family = make(tiny_cfg.data.family)
-    data = demos.generate(family, dataclasses.replace(tiny_cfg.data, n_tasks=8))
+    data = data8
     params = []
     for envs in (2, 6):
         learner = Learner(dataclasses.replace(tiny_cfg, method="meta-imitation", envs_per_task=envs), family)
