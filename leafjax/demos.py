@@ -183,20 +183,25 @@ def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
     flaws = jax.vmap(jax.vmap(lambda k: draw_flaw(family, cfg, k, bias)))(
         jax.random.split(key_flaw, shape)
     )
+    # Each task's perfect demo rides along as one more demo, so that one program (one trace and one
+    # compile of the physics) records both.
+    perfect_flaw = _single_flaw("perfect", cfg, key_flaw, bias, family.horizon)
+    flaws = jax.tree.map(lambda f, p: jnp.concatenate([f, jnp.broadcast_to(p, (cfg.n_tasks, 1) + p.shape)], 1),
+                         flaws, perfect_flaw)
+    keys = jnp.concatenate([jax.random.split(key_demo, shape),
+                            jax.random.split(jax.random.fold_in(key_demo, 1), cfg.n_tasks)[:, None]], 1)
     per_task = jax.vmap(lambda task, f, k: record_demo(family, task, f, k), in_axes=(None, 0, 0))
     record = jax.jit(jax.vmap(per_task))
-    perfect_flaw = _single_flaw("perfect", cfg, key_flaw, bias, family.horizon)
-    record_perfect = jax.jit(jax.vmap(lambda task, k: record_demo(family, task, perfect_flaw, k)[0]))
-    args = (tasks, flaws, jax.random.split(key_demo, shape),
-            jax.random.split(jax.random.fold_in(key_demo, 1), cfg.n_tasks))
 
-    def record_tasks(idx):  # tasks idx: their flawed demos, and one perfect demo each
-        task, flaw, key, key_perfect = jax.tree.map(lambda x: x[idx], args)
-        return record(task, flaw, key), record_perfect(task, key_perfect)
+    def record_tasks(idx):  # tasks idx: their flawed demos, then one perfect demo each
+        return record(*jax.tree.map(lambda x: x[idx], (tasks, flaws, keys)))
 
     recorded = progress.map_chunks(record_tasks, cfg.n_tasks, RECORD_CHUNK,
                                    desc=f"recording {family.name} {cfg.flaw} demos", unit="task")
-    (demos, success), perfect = jax.tree.map(jnp.asarray, recorded)
+    everything, success = jax.tree.map(jnp.asarray, recorded)
+    demos = jax.tree.map(lambda x: x[:, : cfg.n_demos], everything)
+    perfect = jax.tree.map(lambda x: x[:, cfg.n_demos], everything)
+    success = success[:, : cfg.n_demos]
     return DemoSet(task=tasks, task_id=jnp.arange(cfg.n_tasks), demos=demos, success=success, perfect=perfect)
 
 
