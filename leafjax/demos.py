@@ -173,7 +173,7 @@ def record_demo(family: TaskFamily, task, flaw: DemoFlaw, key: jax.Array) -> tup
 
 
 def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
-    """Samples ``cfg.n_tasks`` tasks and records ``cfg.n_demos`` flawed demos of each."""
+    """Samples ``cfg.n_tasks`` tasks and records ``cfg.n_demos`` flawed demos and one perfect demo of each."""
     check_flaw(family, cfg.flaw)
     key = jax.random.PRNGKey(cfg.seed)
     key_tasks, key_bias, key_flaw, key_demo = jax.random.split(key, 4)

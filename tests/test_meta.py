@@ -27,20 +27,19 @@ def data8(tiny_cfg):
 def setup(tiny_cfg, data8):
     cfg = dataclasses.replace(tiny_cfg, method="leaf-metric")
     family = make(cfg.data.family)
-    data = data8
     learner = Learner(cfg, family)
     params = learner.init_params(jax.random.PRNGKey(0))
     # a nonzero metric-net output layer, so phi's gradient is not trivially structured
     params = params.replace(phi=jax.tree.map(lambda x: x + 0.05, params.phi))
     idx = jnp.arange(2)
-    task = jax.tree.map(lambda x: x[idx], data.task)
-    dem = jax.tree.map(lambda x: x[idx], data.demos)
+    task = jax.tree.map(lambda x: x[idx], data8.task)
+    dem = jax.tree.map(lambda x: x[idx], data8.demos)
     thetas = jax.vmap(learner.adapt, (None, 0, None))(params, dem, cfg.inner_steps)
     roll = lambda th, t, k: rollout(family, learner.policy_mean, th, t, k, 3)
     traj = jax.vmap(roll)(thetas, task, jax.random.split(jax.random.PRNGKey(1), 2))
     adv = jax.vmap(learner.advantages)(traj)
     batch = MetaBatch(demos=dem, obs=traj.obs, actions=traj.actions, logp_old=traj.logp, advantages=adv,
-                      perfect=jax.tree.map(lambda x: x[idx], data.perfect))
+                      perfect=jax.tree.map(lambda x: x[idx], data8.perfect))
     return cfg, family, learner, params, batch
 
 
@@ -106,8 +105,7 @@ def test_train_step_vmaps_over_a_seed_axis(tiny_cfg, data8):
     """Several seeds in one call: vmap(train_step) over stacked states equals one run per seed."""
     family = make(tiny_cfg.data.family)
     learner = Learner(tiny_cfg, family)
-    data = data8
-    step = learner.make_train_step(data)
+    step = learner.make_train_step(data8)
     states = [learner.init_state(s) for s in (0, 1)]
     keys = jnp.stack([jax.random.fold_in(s.key, 0) for s in states])
     stacked = jax.tree.map(lambda *x: jnp.stack(x), *states)
@@ -123,8 +121,7 @@ def test_train_step_compiles_once(tiny_cfg, data8):
     """No retrace after the first iteration (a weak-typed leaf in the initial state once caused one)."""
     family = make(tiny_cfg.data.family)
     learner = Learner(tiny_cfg, family)
-    data = data8
-    step = jax.jit(learner.make_train_step(data), donate_argnums=0)
+    step = jax.jit(learner.make_train_step(data8), donate_argnums=0)
     state = learner.init_state(0)
     for it in range(3):
         state, _ = step(state, jax.random.fold_in(state.key, it))
@@ -146,13 +143,12 @@ def test_meta_imitation_learns_the_same_with_any_env_count(tiny_cfg, data8):
     """Meta-imitation's outer objective uses no rollout, so it steps one episode per task (for the
     success log) whatever ``envs_per_task`` says, and its parameters do not depend on it."""
     family = make(tiny_cfg.data.family)
-    data = data8
     params = []
     for envs in (2, 6):
         learner = Learner(dataclasses.replace(tiny_cfg, method="meta-imitation", envs_per_task=envs), family)
         assert learner.rollout_envs == 1
         state = learner.init_state(0)
-        state, _ = jax.jit(learner.make_train_step(data))(state, jax.random.fold_in(state.key, 0))
+        state, _ = jax.jit(learner.make_train_step(data8))(state, jax.random.fold_in(state.key, 0))
         params.append(state.params)
     for a, b in zip(*map(jax.tree.leaves, params)):
         np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-7)
