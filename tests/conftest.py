@@ -13,11 +13,36 @@ import pytest  # noqa: E402
 from leafjax.presets import get_preset  # noqa: E402
 
 
+def shared_tmp(tmp_path_factory) -> Path:
+    """A temporary folder that every pytest-xdist worker of this run sees (the workers' own
+    base folders lie side by side in it), this process's base folder without workers."""
+    base = tmp_path_factory.getbasetemp()
+    return base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+
+
 @pytest.fixture(scope="session")
-def tiny_cfg(tmp_path_factory):
-    """The CI preset with its dataset in a temporary folder."""
+def tiny_data_dir(tmp_path_factory) -> Path:
+    """The data folder holding the CI preset's dataset, recorded once for the whole run (the first
+    worker to take the lock records it, the others wait for it), then read by every test and CLI
+    run of the tiny preset.  Tests that damage demos work on copies of it."""
+    import fcntl
+
+    from leafjax.demos import ensure_dataset
+    from tasks.registry import make
+
     cfg = get_preset("tiny")
-    return dataclasses.replace(cfg, data_dir=str(tmp_path_factory.mktemp("data")))
+    root = shared_tmp(tmp_path_factory)
+    data_dir = root / "tiny-data"
+    with open(root / "tiny-data.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        ensure_dataset(make(cfg.data.family), cfg.data, data_dir)
+    return data_dir
+
+
+@pytest.fixture(scope="session")
+def tiny_cfg(tiny_data_dir):
+    """The CI preset with its (shared, already recorded) dataset."""
+    return dataclasses.replace(get_preset("tiny"), data_dir=str(tiny_data_dir))
 
 
 @pytest.fixture(scope="session")

@@ -56,12 +56,12 @@ def test_time_to_success_skips_a_missing_preset(tmp_path, capsys):
     assert json.loads(out.read_text())["status"] == "preset missing"
 
 
-def test_time_to_success_evaluates_during_training(tmp_path, capsys):
+def test_time_to_success_evaluates_during_training(tmp_path, capsys, tiny_data_dir):
     """The tiny preset end to end: a held-out evaluation after each iteration, an unreachable target."""
     out = tmp_path / "t.json"
     # --max-seconds far above the run's length: on a loaded CI machine the default (210 s) stopped it early
     args = ["--preset", "tiny", "--episodes", "4", "--eval-every", "1", "--target", "1.01", "--max-seconds", "3600",
-            "--data-dir", str(tmp_path / "data"), "--out", str(out)]
+            "--data-dir", str(tiny_data_dir), "--out", str(out)]
     assert time_to_success.main(args) == 0
     payload = json.loads(out.read_text())
     rows = payload["rows"]

@@ -19,10 +19,9 @@ def last_json(stdout: str) -> dict:
 
 
 @pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory):
-    base = tmp_path_factory.mktemp("cli")
-    run_dir, data_dir = base / "run", base / "data"
-    r = run("train.py", "--preset", "tiny", "--run-dir", str(run_dir), "--data-dir", str(data_dir), "--quiet")
+def tiny_run(tmp_path_factory, tiny_data_dir):
+    run_dir = tmp_path_factory.mktemp("cli") / "run"
+    r = run("train.py", "--preset", "tiny", "--run-dir", str(run_dir), "--data-dir", str(tiny_data_dir), "--quiet")
     assert r.returncode == 0, r.stderr
     return run_dir
 
@@ -49,19 +48,19 @@ def test_eval_prints_the_json_contract(tiny_run):
 
 
 @pytest.mark.slow
-def test_resume_continues_from_the_checkpoint(tiny_run):
+def test_resume_continues_from_the_checkpoint(tiny_run, tiny_data_dir):
     r = run("train.py", "--preset", "tiny", "--run-dir", str(tiny_run), "--data-dir",
-            str(tiny_run.parent / "data"), "--iterations", "4", "--quiet")
+            str(tiny_data_dir), "--iterations", "4", "--quiet")
     assert r.returncode == 0, r.stderr
     assert "resuming" in r.stdout and "iteration 3" in r.stdout
     assert len((tiny_run / "metrics.csv").read_text().splitlines()) == 5
 
 
 @pytest.mark.slow
-def test_bc_few_trains_in_eval(tmp_path):
+def test_bc_few_trains_in_eval(tmp_path, tiny_data_dir):
     run_dir = tmp_path / "bc"
     r = run("train.py", "--preset", "tiny", "--method", "bc-few", "--run-dir", str(run_dir),
-            "--data-dir", str(tmp_path / "data"), "--quiet")
+            "--data-dir", str(tiny_data_dir), "--quiet")
     assert r.returncode == 0, r.stderr
     r = run("eval.py", str(run_dir), "--episodes", "6")
     assert r.returncode == 0, r.stderr

@@ -23,8 +23,9 @@ def run_table(monkeypatch, *args: str) -> None:
 
 
 @pytest.fixture
-def results_dir(tmp_path, monkeypatch):
+def results_dir(tmp_path, monkeypatch, tiny_data_dir):
     monkeypatch.chdir(tmp_path)  # the preset's data/ and results/ are relative
+    (tmp_path / "data").symlink_to(tiny_data_dir)  # the tiny preset's dataset, already recorded
     results = tmp_path / "results"
     monkeypatch.setattr(table, "RESULTS", results)
     monkeypatch.setattr(common, "RESULTS", results)
