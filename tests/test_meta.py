@@ -10,6 +10,7 @@ import pytest
 from leafjax import demos
 from leafjax.meta import Learner, MetaBatch
 from leafjax.rollout import rollout
+from leafjax.trainer import dataset_path
 from tasks import make
 
 
@@ -18,13 +19,14 @@ def norms(tree):
 
 
 @pytest.fixture(scope="module")
-def data8(tiny_cfg):
-    """Eight tasks of the tiny preset's family and flaw, recorded once for this module."""
-    return demos.generate(make(tiny_cfg.data.family), dataclasses.replace(tiny_cfg.data, n_tasks=8))
+def fold0(tiny_cfg):
+    """Fold 0 (10 tasks) of the tiny preset's dataset (recorded once for the test run, conftest)."""
+    family = make(tiny_cfg.data.family)
+    return demos.load_fold(dataset_path(tiny_cfg, family), 0, family)
 
 
 @pytest.fixture(scope="module")
-def setup(tiny_cfg, data8):
+def setup(tiny_cfg, fold0):
     cfg = dataclasses.replace(tiny_cfg, method="leaf-metric")
     family = make(cfg.data.family)
     learner = Learner(cfg, family)
@@ -32,19 +34,20 @@ def setup(tiny_cfg, data8):
     # a nonzero metric-net output layer, so phi's gradient is not trivially structured
     params = params.replace(phi=jax.tree.map(lambda x: x + 0.05, params.phi))
     idx = jnp.arange(2)
-    task = jax.tree.map(lambda x: x[idx], data8.task)
-    dem = jax.tree.map(lambda x: x[idx], data8.demos)
-    thetas = jax.vmap(learner.adapt, (None, 0, None))(params, dem, cfg.inner_steps)
+    task = jax.tree.map(lambda x: x[idx], fold0.task)
+    dem = jax.tree.map(lambda x: x[idx], fold0.demos)
+    # jitted: one compile each, where running them op by op compiles every MJX operation apart
+    thetas = jax.jit(jax.vmap(learner.adapt, (None, 0, None)), static_argnums=2)(params, dem, cfg.inner_steps)
     roll = lambda th, t, k: rollout(family, learner.policy_mean, th, t, k, 3)
-    traj = jax.vmap(roll)(thetas, task, jax.random.split(jax.random.PRNGKey(1), 2))
-    adv = jax.vmap(learner.advantages)(traj)
+    traj = jax.jit(jax.vmap(roll))(thetas, task, jax.random.split(jax.random.PRNGKey(1), 2))
+    adv = jax.jit(jax.vmap(learner.advantages))(traj)
     batch = MetaBatch(demos=dem, obs=traj.obs, actions=traj.actions, logp_old=traj.logp, advantages=adv,
-                      perfect=jax.tree.map(lambda x: x[idx], data8.perfect))
+                      perfect=jax.tree.map(lambda x: x[idx], fold0.perfect))
     return cfg, family, learner, params, batch
 
 
 def meta_grad(learner, params, batch):
-    return jax.grad(lambda p: learner.outer_loss(p, batch)[0])(params)
+    return jax.jit(jax.grad(lambda p, b: learner.outer_loss(p, b)[0]))(params, batch)
 
 
 def test_meta_gradient_reaches_theta_alpha_phi(setup):
@@ -73,7 +76,7 @@ def test_no_gradient_flows_through_the_physics(setup):
         traj = rollout(family, learner.policy_mean, theta, task, jax.random.PRNGKey(0), 2)
         return traj.rewards.sum() + traj.obs.sum()
 
-    g = jax.grad(final_distance)(params.theta)
+    g = jax.jit(jax.grad(final_distance))(params.theta)
     assert all(float(jnp.abs(x).max()) == 0.0 for x in jax.tree.leaves(g))
 
 
@@ -101,27 +104,28 @@ def test_one_inner_step_is_sgd_with_alpha(setup):
         np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-7)
 
 
-def test_train_step_vmaps_over_a_seed_axis(tiny_cfg, data8):
+def test_train_step_vmaps_over_a_seed_axis(tiny_cfg, fold0):
     """Several seeds in one call: vmap(train_step) over stacked states equals one run per seed."""
     family = make(tiny_cfg.data.family)
     learner = Learner(tiny_cfg, family)
-    step = learner.make_train_step(data8)
+    step = learner.make_train_step(fold0)
     states = [learner.init_state(s) for s in (0, 1)]
     keys = jnp.stack([jax.random.fold_in(s.key, 0) for s in states])
     stacked = jax.tree.map(lambda *x: jnp.stack(x), *states)
     both, metrics = jax.jit(jax.vmap(step))(stacked, keys)
+    one_step = jax.jit(step)
     for i, s in enumerate(states):
-        one, m = jax.jit(step)(s, keys[i])
+        one, m = one_step(s, keys[i])
         np.testing.assert_allclose(metrics["loss_last"][i], m["loss_last"], rtol=1e-4, atol=1e-6)
         for a, b in zip(jax.tree.leaves(one.params), jax.tree.leaves(both.params)):
             np.testing.assert_allclose(a, b[i], rtol=1e-4, atol=1e-6)
 
 
-def test_train_step_compiles_once(tiny_cfg, data8):
+def test_train_step_compiles_once(tiny_cfg, fold0):
     """No retrace after the first iteration (a weak-typed leaf in the initial state once caused one)."""
     family = make(tiny_cfg.data.family)
     learner = Learner(tiny_cfg, family)
-    step = jax.jit(learner.make_train_step(data8), donate_argnums=0)
+    step = jax.jit(learner.make_train_step(fold0), donate_argnums=0)
     state = learner.init_state(0)
     for it in range(3):
         state, _ = step(state, jax.random.fold_in(state.key, it))
@@ -139,7 +143,7 @@ def test_meta_imitation_gradient_reaches_the_linear_loss(setup):
     assert np.isfinite(float(loss)) and all(v > 1e-8 for v in n.values()), n
 
 
-def test_meta_imitation_learns_the_same_with_any_env_count(tiny_cfg, data8):
+def test_meta_imitation_learns_the_same_with_any_env_count(tiny_cfg, fold0):
     """Meta-imitation's outer objective uses no rollout, so it steps one episode per task (for the
     success log) whatever ``envs_per_task`` says, and its parameters do not depend on it."""
     family = make(tiny_cfg.data.family)
@@ -148,7 +152,7 @@ def test_meta_imitation_learns_the_same_with_any_env_count(tiny_cfg, data8):
         learner = Learner(dataclasses.replace(tiny_cfg, method="meta-imitation", envs_per_task=envs), family)
         assert learner.rollout_envs == 1
         state = learner.init_state(0)
-        state, _ = jax.jit(learner.make_train_step(data8))(state, jax.random.fold_in(state.key, 0))
+        state, _ = jax.jit(learner.make_train_step(fold0))(state, jax.random.fold_in(state.key, 0))
         params.append(state.params)
     for a, b in zip(*map(jax.tree.leaves, params)):
         np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-7)
@@ -195,7 +199,7 @@ def test_meta_lr_steps_down_from_its_iteration(setup):
     opt_state = learner.optimizer.init(params)
     assert jax.tree.structure(dropping.optimizer.init(params)) == jax.tree.structure(opt_state)
     (dropped, _), _ = jax.jit(dropping.meta_updates)(params, opt_state, batch, jnp.int32(3))
-    (slow, _), _ = tenth.meta_updates(params, opt_state, batch)
+    (slow, _), _ = jax.jit(tenth.meta_updates)(params, opt_state, batch)
     for a, b in zip(jax.tree.leaves(dropped), jax.tree.leaves(slow)):
         np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-8)
     assert max(float(jnp.abs(a - b).max()) for a, b in zip(jax.tree.leaves(dropped), jax.tree.leaves(params))) > 0
