@@ -2,7 +2,8 @@
 
 Adapts on each task's demos (the run's held-out fold by default, or ``--demos PATH``), rolls the
 adapted policy out and prints, as its last stdout line, one JSON object with the success rate,
-the number of episodes and a 95% Wilson interval.
+the number of episodes and a 95% Wilson interval.  ``--inner-steps 4 0`` evaluates both counts in
+one program (the same start states) and prints a line for each, in that order.
 """
 
 from __future__ import annotations
@@ -22,8 +23,9 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--fold", type=int, default=None, help="fold to evaluate (default: the run's held-out fold)")
     p.add_argument("--demos", default=None, help="a dataset folder to adapt on instead of the run's own")
     p.add_argument("--episodes", type=int, default=200, help="episodes (episode e is task e mod N)")
-    p.add_argument("--inner-steps", type=int, default=None,
-                   help="inner steps (default: the run's; 0 evaluates theta with no adaptation)")
+    p.add_argument("--inner-steps", type=int, nargs="+", default=None, metavar="N",
+                   help="inner steps (default: the run's; 0 evaluates theta with no adaptation); several "
+                        "counts: one JSON line each, from one compiled program")
     p.add_argument("--seed", type=int, default=0, help="seed of the start states (and of BC's init)")
     p.add_argument("--quiet", action="store_true", help="no progress bar (stdout holds only the JSON line either way; the checkpoint used is "
                         "still said on stderr)")
@@ -36,7 +38,7 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str]) -> int:
     from leafjax import progress
-    from leafjax.evaluate import evaluate_run
+    from leafjax.evaluate import evaluate_runs_at_steps
 
     args = parser().parse_args(argv)
     progress.set_quiet(args.quiet)
@@ -49,12 +51,14 @@ def main(argv: list[str]) -> int:
         except video.NoOffscreenGL as e:
             print(f"error: {e}", file=sys.stderr)
             return 1
-    result = evaluate_run(args.run_dir, fold=args.fold, demos_path=args.demos, episodes=args.episodes,
-                          inner_steps=args.inner_steps, seed=args.seed, log=lambda m: print(m, file=sys.stderr))
-    if args.video:
-        result["video"] = video.write_video(args.run_dir, args.video, result["fold"], args.demos, result["inner_steps"],
-                                            args.video_episodes, args.seed)
-    print(json.dumps(result))
+    results = [r for (r,) in evaluate_runs_at_steps([args.run_dir], args.inner_steps or [None], args.fold, args.demos,
+                                                    args.episodes, args.seed, log=lambda m: print(m, file=sys.stderr))]
+    if args.video:  # of the first count's policy
+        first = results[0]
+        first["video"] = video.write_video(args.run_dir, args.video, first["fold"], args.demos, first["inner_steps"],
+                                           args.video_episodes, args.seed)
+    for result in results:
+        print(json.dumps(result))
     return 0
 
 

@@ -69,22 +69,30 @@ def describe_adaptation(learner: Learner, inner_steps: int) -> str:
     return f"{inner_steps} meta-learned SGD steps on the task's demos"
 
 
-def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int):
+def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps):
     """``fn(params, seed_key, key, demo_set, ep) -> success [len(ep)]`` of the adapted, deterministic
     policy in the episodes ``ep`` (indices in ``range(episodes)``).
 
     Episode e is of task e mod N with a start state from ``key``; ``seed_key`` (the run's seed)
     initialises the from-scratch BC policies.  The demos are an argument, not a constant, so one
     compile serves every dataset of the same shapes (the sweeps); so does ``ep``, so that the
-    episodes can be run in chunks under a progress bar.
+    episodes can be run in chunks under a progress bar.  ``inner_steps`` a tuple of counts:
+    success ``[len(ep), len(inner_steps)]``, the policy adapted with each count rolled out from the
+    same start state, batched in one program (one compile of the physics for all counts).
     """
     fam = learner.family
+    counts = (inner_steps,) if isinstance(inner_steps, int) else tuple(inner_steps)
 
     def one(params, demo_set, i, key_roll, key_init):
         demos = jax.tree.map(lambda x: x[i], demo_set.demos)
         task = jax.tree.map(lambda x: x[i], demo_set.task)
-        theta = adapted_theta(learner, params, demos, inner_steps, key_init)
-        return rollout(fam, learner.policy_mean, theta, task, key_roll, 1, deterministic=True).success[0]
+        roll = lambda theta: rollout(fam, learner.policy_mean, theta, task, key_roll, 1, deterministic=True).success[0]
+        thetas = [adapted_theta(learner, params, demos, k, key_init) for k in counts]
+        if len(thetas) == 1:  # one policy, no batch axis: the program a single count always had
+            success = roll(thetas[0])[None]
+        else:
+            success = jax.vmap(roll)(jax.tree.map(lambda *x: jnp.stack(x), *thetas))
+        return success[0] if isinstance(inner_steps, int) else success
 
     def run(params, seed_key, key, demo_set, ep):
         keys_roll = jax.random.split(key, episodes)[ep]
@@ -94,14 +102,15 @@ def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int):
     return run
 
 
-def episode_successes(learner: Learner, params, demo_set: DemoSet, episodes: int, inner_steps: int, key):
-    """Success ``[episodes]`` of one run's adapted policies (see :func:`episode_fn`)."""
+def episode_successes(learner: Learner, params, demo_set: DemoSet, episodes: int, inner_steps, key):
+    """Success ``[episodes]`` (``[episodes, counts]`` for a tuple of counts) of one run's adapted
+    policies (see :func:`episode_fn`)."""
     fn = episode_fn(learner, demo_set.n_tasks, episodes, inner_steps)
     return jax.jit(fn)(params, jax.random.PRNGKey(learner.cfg.seed), key, demo_set, jnp.arange(episodes))
 
 
 @functools.cache
-def _seeds_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: int, stacked: bool):
+def _seeds_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: tuple[int, ...], stacked: bool):
     fn = episode_fn(learner, n_tasks, episodes, inner_steps)
     return jax.jit(jax.vmap(fn, (0 if stacked else None, 0, None, None, None)))
 
@@ -145,14 +154,17 @@ def eval_dataset(cfg, family, demos_path=None) -> Path:
     return Path(demos_path) if demos_path else dataset_path(cfg, family)
 
 
-def evaluate_run(run_dir, **kw) -> dict:
-    """eval.py's work: the JSON-ready result of a run on a fold of its (or the given) demos."""
-    return evaluate_runs([run_dir], **kw)[0]
-
-
 def evaluate_runs(run_dirs, fold=None, demos_path=None, episodes: int = 200, inner_steps=None, seed: int = 0,
                   log=print) -> list[dict]:
-    """Evaluates runs of one config that differ only in their seed, in one vmapped call."""
+    """Evaluates runs of one config that differ only in their seed, in one vmapped call: a result
+    per run.  ``inner_steps`` None: the runs' own count."""
+    return evaluate_runs_at_steps(run_dirs, (inner_steps,), fold, demos_path, episodes, seed, log)[0]
+
+
+def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes: int = 200, seed: int = 0,
+                           log=print) -> list[list[dict]]:
+    """:func:`evaluate_runs` for each inner-step count in ``steps`` (None: the runs' own), in one
+    program: the policies adapted with each count start from the same states.  ``[count][run]``."""
     from leafjax import checkpoint, demos
     from leafjax.cli import BadInput, require_run_dir
     from leafjax.demos import N_FOLDS
@@ -172,35 +184,42 @@ def evaluate_runs(run_dirs, fold=None, demos_path=None, episodes: int = 200, inn
         raise BadInput(f"--episodes {episodes}: must be at least 1")
     family = make(cfg.data.family)
     learner = learner_for(cfg)
-    inner_steps = cfg.inner_steps if inner_steps is None else inner_steps
-    if not 0 <= inner_steps <= cfg.inner_steps and learner.method.meta_learned:
-        raise BadInput(f"--inner-steps {inner_steps}: the run meta-learned rates for 0..{cfg.inner_steps} steps")
+    counts = tuple(cfg.inner_steps if k is None else k for k in steps)
+    if not counts:
+        raise BadInput("--inner-steps: give at least one count")
+    for k in counts:
+        if not 0 <= k <= cfg.inner_steps and learner.method.meta_learned:
+            raise BadInput(f"--inner-steps {k}: the run meta-learned rates for 0..{cfg.inner_steps} steps")
 
     params, used = restore_params(learner, run_dirs, cfgs, log)
     path = eval_dataset(cfg, family, demos_path)
     meta = demos.read_metadata(path, family)
     demo_set = demos.load_fold(path, fold, family)
-    fn = _seeds_fn(learner, demo_set.n_tasks, episodes, inner_steps, params is not None)
+    fn = _seeds_fn(learner, demo_set.n_tasks, episodes, counts, params is not None)
     seed_keys = jnp.stack([jax.random.PRNGKey(c.seed) for c in cfgs])
     key = jax.random.PRNGKey(seed)
-    successes = progress.map_chunks(lambda ep: fn(params, seed_keys, key, demo_set, ep).T, episodes, EVAL_CHUNK,
-                                    desc=f"evaluating {cfg.method} on {family.name}", unit="episode").T
+    # fn gives [runs, episodes, counts]; the chunks run along the episodes
+    successes = progress.map_chunks(lambda ep: jnp.moveaxis(fn(params, seed_keys, key, demo_set, ep), 1, 0), episodes,
+                                    EVAL_CHUNK, desc=f"evaluating {cfg.method} on {family.name}", unit="episode")
     return [
-        {
-            "task": family.name,
-            "method": cfg.method,
-            "flaw": meta["flaw"],
-            "fold": fold,
-            "heldout": fold == cfg.heldout_fold,
-            "demos": str(path),
-            "tasks": demo_set.n_tasks,
-            "inner_steps": inner_steps,
-            "adaptation": describe_adaptation(learner, inner_steps),
-            "checkpoint_iteration": used[i],
-            "train_seed": c.seed,
-            "seed": seed,
-            "deterministic_policy": True,
-            **summarise(successes[i]),
-        }
-        for i, c in enumerate(cfgs)
+        [
+            {
+                "task": family.name,
+                "method": cfg.method,
+                "flaw": meta["flaw"],
+                "fold": fold,
+                "heldout": fold == cfg.heldout_fold,
+                "demos": str(path),
+                "tasks": demo_set.n_tasks,
+                "inner_steps": k,
+                "adaptation": describe_adaptation(learner, k),
+                "checkpoint_iteration": used[i],
+                "train_seed": c.seed,
+                "seed": seed,
+                "deterministic_policy": True,
+                **summarise(successes[:, i, j]),
+            }
+            for i, c in enumerate(cfgs)
+        ]
+        for j, k in enumerate(counts)
     ]

@@ -4,5 +4,5 @@
 source "$(dirname "$0")/env.sh"
 run=${RUN_DIR:-runs/quickstart}
 python train.py --preset point_nav-biased --run-dir "$run" "$@"
-python eval.py "$run" --episodes 200 | tail -n 1
-python eval.py "$run" --episodes 200 --inner-steps 0 | tail -n 1
+# the preset's 4 inner steps and 0, in one program: a JSON line each
+python eval.py "$run" --episodes 200 --inner-steps 4 0 | tail -n 2

@@ -43,8 +43,16 @@ def test_eval_prints_the_json_contract(tiny_run):
         assert key in out
     assert out["episodes"] == 12 and out["fold"] == 4 and out["heldout"] and out["inner_steps"] == 4
     assert 0.0 <= out["ci95"][0] <= out["success_rate"] <= out["ci95"][1] <= 1.0
-    r0 = run("eval.py", str(tiny_run), "--episodes", "4", "--inner-steps", "0", "--fold", "1")
-    assert r0.returncode == 0 and last_json(r0.stdout)["inner_steps"] == 0 and not last_json(r0.stdout)["heldout"]
+    # two counts: a line each, from one program (the same shapes as below, so one compile serves both)
+    r2 = run("eval.py", str(tiny_run), "--episodes", "12", "--inner-steps", "4", "0", "--fold", "1")
+    assert r2.returncode == 0, r2.stderr
+    lines = [json.loads(line) for line in r2.stdout.strip().splitlines()[-2:]]
+    assert [r["inner_steps"] for r in lines] == [4, 0] and not any(r["heldout"] for r in lines)
+    # the adapted policy batched with theta alone scores exactly as it does alone (the first call)
+    from leafjax.evaluate import evaluate_runs_at_steps
+
+    (adapted,), (alone,) = evaluate_runs_at_steps([tiny_run], (None, 0), episodes=12, log=lambda *_: None)
+    assert adapted == out and alone["inner_steps"] == 0
 
 
 @pytest.mark.slow

@@ -35,13 +35,13 @@ def test_point_nav_perfect_learns(tmp_path):
         state, metrics = step(state, jax.random.fold_in(state.key, it))
         successes.append(float(metrics["train_success"]))
 
-    def heldout_rate(params, inner_steps):
-        s = evaluate.episode_successes(learner, params, heldout, 120, inner_steps, jax.random.PRNGKey(1))
-        return float(s.mean())
+    def heldout_rates(params):
+        """Held-out success after the preset's inner steps and with none (one program for both)."""
+        s = evaluate.episode_successes(learner, params, heldout, 120, (cfg.inner_steps, 0), jax.random.PRNGKey(1))
+        return [float(x) for x in s.mean(0)]
 
-    before = heldout_rate(learner.init_state(cfg.seed).params, cfg.inner_steps)
-    after = heldout_rate(state.params, cfg.inner_steps)
-    unadapted = heldout_rate(state.params, 0)
+    before, _ = heldout_rates(learner.init_state(cfg.seed).params)
+    after, unadapted = heldout_rates(state.params)
     print(f"train success {successes[:3]} -> {successes[-3:]}; held-out before {before}, after {after}, "
           f"unadapted {unadapted}")
     assert max(successes[:3]) < 0.2, successes[:3]

@@ -7,7 +7,7 @@ import pytest
 
 from leafjax.config import DataConfig
 from leafjax.demos import ensure_dataset
-from leafjax.evaluate import evaluate_runs
+from leafjax.evaluate import evaluate_runs_at_steps
 from tasks.registry import make
 
 CHECKPOINT = Path(__file__).resolve().parents[1] / "checkpoints/table2/door/leaf-critic/seed0"
@@ -21,10 +21,11 @@ def fresh_gesture_demos(tmp_path_factory):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("inner_steps, lo, hi", [(4, 0.8, 1.0), (0, 0.0, 0.1)])
-def test_shipped_door_checkpoint_needs_its_adaptation(fresh_gesture_demos, inner_steps, lo, hi):
+def test_shipped_door_checkpoint_needs_its_adaptation(fresh_gesture_demos):
     # 0.965 [0.930, 0.983] on its held-out fold (200 episodes); 0.0 with --inner-steps 0
-    result = evaluate_runs([CHECKPOINT], fold=4, demos_path=fresh_gesture_demos, episodes=40,
-                           inner_steps=inner_steps, log=lambda *_: None)[0]
-    assert result["checkpoint_iteration"] == 470 and result["episodes"] == 40
-    assert lo <= result["success_rate"] <= hi, result
+    (adapted,), (alone,) = evaluate_runs_at_steps([CHECKPOINT], (4, 0), fold=4, demos_path=fresh_gesture_demos,
+                                                  episodes=40, log=lambda *_: None)
+    for result, k in ((adapted, 4), (alone, 0)):
+        assert result["checkpoint_iteration"] == 470 and result["episodes"] == 40 and result["inner_steps"] == k
+    assert 0.8 <= adapted["success_rate"] <= 1.0, adapted
+    assert alone["success_rate"] <= 0.1, alone
