@@ -65,6 +65,17 @@ def rollout_policy(family: TaskFamily, task: Task, key: jax.Array, policy_fn: Po
     return rollout
 
 
+def reset_and_step(family: TaskFamily) -> Callable:
+    """``(keys [B], tasks [B], actions [B, action_size]) -> (reset state, state after one step)``,
+    jitted: a family's batched reset and first step, for checks of its observations and rewards."""
+
+    def reset_step(key, task, action):
+        state = family.reset_to_task(key, task)
+        return state, family.step(state, action)
+
+    return jax.jit(jax.vmap(reset_step))
+
+
 def random_direction(key: jax.Array, dim: int) -> jax.Array:
     v = jax.random.normal(key, (dim,))
     return v / jnp.linalg.norm(v)

@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from tasks import make
+from tasks import check, make
 from tasks.point_nav import OBS_SCALE
 
 BATCH = 8  # tasks of the reset-and-step tests (one compile serves both)
@@ -33,13 +33,7 @@ def expert_episodes(env):
 
 @pytest.fixture(scope="module")
 def reset_and_step(env):
-    """``(keys [B], tasks [B], actions [B, 2]) -> (reset state, state after one step)``, jitted."""
-
-    def reset_step(key, task, action):
-        state = env.reset_to_task(key, task)
-        return state, env.step(state, action)
-
-    return jax.jit(jax.vmap(reset_step))
+    return check.reset_and_step(env)
 
 
 def test_expert_succeeds_on_99_percent(expert_episodes):

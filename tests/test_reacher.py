@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from tasks import make
+from tasks import check, make
 from tasks.reacher import REACH, SUCCESS_RADIUS, inverse_kinematics
 
 N_EPISODES = 500
@@ -38,13 +38,7 @@ def rollout(env):
 
 @pytest.fixture(scope="module")
 def reset_and_step(env):
-    """``(keys [B], tasks [B], actions [B, 2]) -> (reset state, state after one step)``, jitted."""
-
-    def reset_step(key, task, action):
-        state = env.reset_to_task(key, task)
-        return state, env.step(state, action)
-
-    return jax.jit(jax.vmap(reset_step))
+    return check.reset_and_step(env)
 
 
 def test_registered_and_sizes(env):
