@@ -58,7 +58,7 @@ def prepare_data(cfg, family) -> dict:
 
 def heldout_success_fn(learner: Learner, heldout, episodes: int):
     """``success(params) -> rate`` on the held-out fold, the same episodes every call."""
-    fn = jax.jit(evaluate.episode_fn(learner, heldout.n_tasks, episodes, learner.cfg.inner_steps))
+    fn = jax.jit(evaluate.episode_fn(learner, heldout.n_tasks, episodes, (learner.cfg.inner_steps,)))
     seed_key, key, ep = jax.random.PRNGKey(learner.cfg.seed), jax.random.PRNGKey(1), jnp.arange(episodes)
     return lambda params: float(fn(params, seed_key, key, heldout, ep).mean())
 

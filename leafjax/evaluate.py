@@ -69,19 +69,19 @@ def describe_adaptation(learner: Learner, inner_steps: int) -> str:
     return f"{inner_steps} meta-learned SGD steps on the task's demos"
 
 
-def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps):
-    """``fn(params, seed_key, key, demo_set, ep) -> success [len(ep)]`` of the adapted, deterministic
-    policy in the episodes ``ep`` (indices in ``range(episodes)``).
+def episode_fn(learner: Learner, n_tasks: int, episodes: int, counts: tuple[int, ...]):
+    """``fn(params, seed_key, key, demo_set, ep) -> success [len(ep), len(counts)]`` of the policies
+    adapted with each inner-step count (deterministic) in the episodes ``ep`` (indices in ``range(episodes)``).
 
     Episode e is of task e mod N with a start state from ``key``; ``seed_key`` (the run's seed)
     initialises the from-scratch BC policies.  The demos are an argument, not a constant, so one
     compile serves every dataset of the same shapes (the sweeps); so does ``ep``, so that the
-    episodes can be run in chunks under a progress bar.  ``inner_steps`` a tuple of counts:
-    success ``[len(ep), len(inner_steps)]``, the policy adapted with each count rolled out from the
+    episodes can be run in chunks under a progress bar.  The counts' policies roll out from the
     same start state, batched in one program (one compile of the physics for all counts).
     """
+    from leafjax.trainer import stack
+
     fam = learner.family
-    counts = (inner_steps,) if isinstance(inner_steps, int) else tuple(inner_steps)
 
     def one(params, demo_set, i, key_roll, key_init):
         demos = jax.tree.map(lambda x: x[i], demo_set.demos)
@@ -89,10 +89,8 @@ def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps):
         roll = lambda theta: rollout(fam, learner.policy_mean, theta, task, key_roll, 1, deterministic=True).success[0]
         thetas = [adapted_theta(learner, params, demos, k, key_init) for k in counts]
         if len(thetas) == 1:  # one policy, no batch axis: the program a single count always had
-            success = roll(thetas[0])[None]
-        else:
-            success = jax.vmap(roll)(jax.tree.map(lambda *x: jnp.stack(x), *thetas))
-        return success[0] if isinstance(inner_steps, int) else success
+            return roll(thetas[0])[None]
+        return jax.vmap(roll)(stack(thetas))
 
     def run(params, seed_key, key, demo_set, ep):
         keys_roll = jax.random.split(key, episodes)[ep]
@@ -102,16 +100,15 @@ def episode_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps):
     return run
 
 
-def episode_successes(learner: Learner, params, demo_set: DemoSet, episodes: int, inner_steps, key):
-    """Success ``[episodes]`` (``[episodes, counts]`` for a tuple of counts) of one run's adapted
-    policies (see :func:`episode_fn`)."""
-    fn = episode_fn(learner, demo_set.n_tasks, episodes, inner_steps)
+def episode_successes(learner: Learner, params, demo_set: DemoSet, episodes: int, counts: tuple[int, ...], key):
+    """Success ``[episodes, len(counts)]`` of one run's adapted policies (see :func:`episode_fn`)."""
+    fn = episode_fn(learner, demo_set.n_tasks, episodes, counts)
     return jax.jit(fn)(params, jax.random.PRNGKey(learner.cfg.seed), key, demo_set, jnp.arange(episodes))
 
 
 @functools.cache
-def _seeds_fn(learner: Learner, n_tasks: int, episodes: int, inner_steps: tuple[int, ...], stacked: bool):
-    fn = episode_fn(learner, n_tasks, episodes, inner_steps)
+def _seeds_fn(learner: Learner, n_tasks: int, episodes: int, counts: tuple[int, ...], stacked: bool):
+    fn = episode_fn(learner, n_tasks, episodes, counts)
     return jax.jit(jax.vmap(fn, (0 if stacked else None, 0, None, None, None)))
 
 
