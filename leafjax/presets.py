@@ -120,5 +120,17 @@ def changed_fields(a: Config, b: Config) -> list[str]:
     return out
 
 
-if __name__ == "__main__":
+def main(argv: list[str]) -> int:
+    """``python -m leafjax.presets``: prints the catalogue."""
+    from leafjax.cli import BadInput
+
+    if argv:
+        raise BadInput(f"python -m leafjax.presets takes no arguments (got {' '.join(argv)})")
     print(catalogue())
+    return 0
+
+
+if __name__ == "__main__":
+    from leafjax.cli import run_main
+
+    run_main(main)

@@ -15,8 +15,7 @@ import jax.numpy as jnp
 import mujoco
 from mujoco import mjx
 
-from tasks.base import (SlotLayout, TargetsTask, TaskFamily, on_plane, planar_scene, targets_layout,
-                        velocity_servo)
+from tasks.base import SlotLayout, TargetsTask, TaskFamily, on_plane, planar_scene, targets_layout, velocity_servo
 
 HALF_WIDTH = 0.2  # m: targets and start positions are uniform in [-0.2, 0.2]^2
 MAX_SPEED = 0.3  # m/s at |action| = 1

@@ -22,8 +22,7 @@ import jax.numpy as jnp
 import mujoco
 from mujoco import mjx
 
-from tasks.base import (SlotLayout, TargetsTask, TaskFamily, on_plane, planar_scene, targets_layout,
-                        velocity_servo)
+from tasks.base import SlotLayout, TargetsTask, TaskFamily, on_plane, planar_scene, targets_layout, velocity_servo
 
 LINK_LENGTH = 0.12  # m, both links
 REACH = 2 * LINK_LENGTH

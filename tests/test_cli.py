@@ -1,27 +1,24 @@
-"""The real train.py and eval.py, end to end on the tiny preset, and their bad-input contract."""
+"""The real train.py and eval.py, end to end on the tiny preset, and their bad-input contract.
+
+The run itself and the first evaluation are real processes; the other cases call the same
+``main`` in this process (:mod:`clitools`), which checks the same exit status and output without
+a JAX start each.
+"""
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
+from clitools import error_lines, last_json, run_in_process, run_process
 
-ROOT = Path(__file__).resolve().parents[1]
-
-
-def run(*args, cwd=ROOT):
-    return subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, text=True, timeout=900)
-
-
-def last_json(stdout: str) -> dict:
-    return json.loads(stdout.strip().splitlines()[-1])
+import eval as eval_cli
+import train as train_cli
+from leafjax import presets
 
 
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory, tiny_data_dir):
     run_dir = tmp_path_factory.mktemp("cli") / "run"
-    r = run("train.py", "--preset", "tiny", "--run-dir", str(run_dir), "--data-dir", str(tiny_data_dir), "--quiet")
+    r = run_process("train.py", "--preset", "tiny", "--run-dir", run_dir, "--data-dir", tiny_data_dir, "--quiet")
     assert r.returncode == 0, r.stderr
     return run_dir
 
@@ -35,8 +32,8 @@ def test_train_writes_config_checkpoints_and_metrics(tiny_run):
 
 
 @pytest.mark.slow
-def test_eval_prints_the_json_contract(tiny_run):
-    r = run("eval.py", str(tiny_run), "--episodes", "12")
+def test_eval_prints_the_json_contract(tiny_run, capsys):
+    r = run_process("eval.py", tiny_run, "--episodes", "12")
     assert r.returncode == 0, r.stderr
     out = last_json(r.stdout)
     for key in ("task", "method", "flaw", "fold", "episodes", "success_rate", "ci95"):
@@ -44,9 +41,10 @@ def test_eval_prints_the_json_contract(tiny_run):
     assert out["episodes"] == 12 and out["fold"] == 4 and out["heldout"] and out["inner_steps"] == 4
     assert 0.0 <= out["ci95"][0] <= out["success_rate"] <= out["ci95"][1] <= 1.0
     # two counts: a line each, from one program (the same shapes as below, so one compile serves both)
-    r2 = run("eval.py", str(tiny_run), "--episodes", "12", "--inner-steps", "4", "0", "--fold", "1")
-    assert r2.returncode == 0, r2.stderr
-    lines = [json.loads(line) for line in r2.stdout.strip().splitlines()[-2:]]
+    code, stdout, err = run_in_process(eval_cli.main, [tiny_run, "--episodes", "12", "--inner-steps", "4", "0",
+                                                       "--fold", "1"], capsys)
+    assert code == 0, err
+    lines = [json.loads(line) for line in stdout.strip().splitlines()[-2:]]
     assert [r["inner_steps"] for r in lines] == [4, 0] and not any(r["heldout"] for r in lines)
     # the adapted policy batched with theta alone scores exactly as it does alone (the first call)
     from leafjax.evaluate import evaluate_runs_at_steps
@@ -56,23 +54,26 @@ def test_eval_prints_the_json_contract(tiny_run):
 
 
 @pytest.mark.slow
-def test_resume_continues_from_the_checkpoint(tiny_run, tiny_data_dir):
-    r = run("train.py", "--preset", "tiny", "--run-dir", str(tiny_run), "--data-dir",
-            str(tiny_data_dir), "--iterations", "4", "--quiet")
-    assert r.returncode == 0, r.stderr
-    assert "resuming" in r.stdout and "iteration 3" in r.stdout
+def test_resume_continues_from_the_checkpoint(tiny_run, tiny_data_dir, capsys):
+    code, stdout, err = run_in_process(train_cli.main, ["--preset", "tiny", "--run-dir", tiny_run, "--data-dir",
+                                                        tiny_data_dir, "--iterations", "4", "--quiet"], capsys)
+    assert code == 0, err
+    assert "resuming" in stdout and "iteration 3" in stdout
     assert len((tiny_run / "metrics.csv").read_text().splitlines()) == 5
 
 
 @pytest.mark.slow
-def test_bc_few_trains_in_eval(tmp_path, tiny_data_dir):
+def test_bc_few_trains_in_eval(tmp_path, tiny_data_dir, capsys):
     run_dir = tmp_path / "bc"
-    r = run("train.py", "--preset", "tiny", "--method", "bc-few", "--run-dir", str(run_dir),
-            "--data-dir", str(tiny_data_dir), "--quiet")
-    assert r.returncode == 0, r.stderr
-    r = run("eval.py", str(run_dir), "--episodes", "6")
-    assert r.returncode == 0, r.stderr
-    assert last_json(r.stdout)["method"] == "bc-few"
+    code, _, err = run_in_process(train_cli.main, ["--preset", "tiny", "--method", "bc-few", "--run-dir", run_dir,
+                                                   "--data-dir", tiny_data_dir, "--quiet"], capsys)
+    assert code == 0, err
+    code, stdout, err = run_in_process(eval_cli.main, [run_dir, "--episodes", "6"], capsys)
+    assert code == 0, err
+    assert last_json(stdout)["method"] == "bc-few"
+
+
+MAINS = {"train.py": train_cli.main, "eval.py": eval_cli.main, "-m leafjax.presets": presets.main}
 
 
 @pytest.mark.parametrize(
@@ -84,19 +85,20 @@ def test_bc_few_trains_in_eval(tmp_path, tiny_data_dir):
         (["eval.py", "/nonexistent/run"], "config.json"),
     ],
 )
-def test_bad_input_exits_2_with_one_line(args, says, tmp_path):
-    r = run(*args, cwd=ROOT)
-    assert r.returncode == 2
-    assert says in r.stderr
-    assert len([line for line in r.stderr.strip().splitlines() if line.startswith("error")]) == 1
+def test_bad_input_exits_2_with_one_line(args, says, capsys):
+    """(Each script's bad input through a real process: test_reliability's bad-demos cases.)"""
+    code, _, err = run_in_process(MAINS[args[0]], args[1:], capsys)
+    assert code == 2
+    assert says in err
+    assert len(error_lines(err)) == 1
 
 
 @pytest.mark.slow
-def test_eval_rejects_bad_fold_and_steps(tiny_run):
+def test_eval_rejects_bad_fold_and_steps(tiny_run, capsys):
     for args, says in ((["--fold", "7"], "--fold"), (["--inner-steps", "9"], "inner-steps"),
                        (["--episodes", "0"], "episodes")):
-        r = run("eval.py", str(tiny_run), *args)
-        assert r.returncode == 2 and says in r.stderr, r.stderr
+        code, _, err = run_in_process(eval_cli.main, [tiny_run, *args], capsys)
+        assert code == 2 and says in err, err
 
 
 @pytest.mark.slow
@@ -120,10 +122,11 @@ def test_train_writes_tensorboard_events_and_a_learning_curve(tiny_run):
         assert np.asarray(png.convert("L")).std() > 10
 
 
-@pytest.mark.parametrize("command", [["train.py", "--help"], ["eval.py", "--help"], ["-m", "leafjax.presets"]])
-def test_help_lists_presets_methods_families_and_flaws(command):
-    r = run(*command)
-    assert r.returncode == 0, r.stderr
+@pytest.mark.parametrize("command, argv", [("train.py", ["--help"]), ("eval.py", ["--help"]),
+                                           ("-m leafjax.presets", [])])
+def test_help_lists_presets_methods_families_and_flaws(command, argv, capsys):
+    code, stdout, err = run_in_process(MAINS[command], argv, capsys)
+    assert code == 0, err
     for says in ("point_nav-biased", "Table 1, point_nav", "leaf-metric", "bc-few", "reacher", "door",
                  "truncated", "gesture"):
-        assert says in r.stdout, says
+        assert says in stdout, says

@@ -1,25 +1,20 @@
 """Bring-your-own demonstrations: the converter's validation, and demos recorded by a controller
 outside the project scoring like the project's own demos of the same flaw (README's example)."""
 
-import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from clitools import ROOT, error_lines, last_json, run_in_process, run_process
 
+import eval as eval_cli
+from leafjax import convert as convert_cli
 from leafjax.convert import Spec, convert
 from leafjax.demos import N_FOLDS, DemoError, load_fold
 from leafjax.evaluate import wilson_interval
 from tasks.registry import make
 
-ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINT = ROOT / "checkpoints/table1/point_nav/leaf-metric/seed0"
-
-
-def run(*args):
-    return subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=900)
 
 
 def episode(task_idx: int, t: int = 50, **overrides) -> dict:
@@ -94,18 +89,14 @@ def test_spec_matches_the_family(point_nav):
 
 def test_the_command_exits_2_with_one_line(tmp_path):
     src = write_episodes(tmp_path / "src", [episode(i) for i in range(5)] + [episode(5, actions=None)])
-    r = run("-m", "leafjax.convert", str(src), str(tmp_path / "ds"), "--family", "point_nav")
+    r = run_process("-m", "leafjax.convert", src, tmp_path / "ds", "--family", "point_nav")
     assert r.returncode == 2
-    errors = [line for line in r.stderr.splitlines() if line.startswith("error")]
+    errors = error_lines(r.stderr)
     assert len(errors) == 1 and "ep005.npz: field 'actions': missing" in errors[0], r.stderr
 
 
-def last_json(stdout: str) -> dict:
-    return json.loads(stdout.strip().splitlines()[-1])
-
-
 @pytest.mark.slow
-def test_own_controller_demos_score_like_the_projects(tmp_path, biased_demos_100):
+def test_own_controller_demos_score_like_the_projects(tmp_path, biased_demos_100, capsys):
     """README's worked example, small: 100 tasks (20 in the evaluated fold), 60 episodes each side,
     against the project's demos of the same flaw (10 cm, the checkpoint's bias direction)."""
     import importlib.util
@@ -114,14 +105,15 @@ def test_own_controller_demos_score_like_the_projects(tmp_path, biased_demos_100
     own_controller = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(own_controller)
     own_controller.record(tmp_path / "episodes", 100, 4, [-0.0768, -0.0640], 1.0, seed=123)
-    r = run("-m", "leafjax.convert", str(tmp_path / "episodes"), str(tmp_path / "mine"), "--family", "point_nav",
-            "--flaw", "biased", "--quiet")
-    assert r.returncode == 0, r.stderr
+    code, _, err = run_in_process(convert_cli.main, [tmp_path / "episodes", tmp_path / "mine", "--family", "point_nav",
+                                                     "--flaw", "biased", "--quiet"], capsys)
+    assert code == 0, err
     results = {}
     for name, path in (("mine", tmp_path / "mine"), ("ours", biased_demos_100)):
-        r = run("eval.py", str(CHECKPOINT), "--demos", str(path), "--episodes", "60", "--quiet")
-        assert r.returncode == 0, r.stderr
-        results[name] = last_json(r.stdout)
+        code, stdout, err = run_in_process(eval_cli.main, [CHECKPOINT, "--demos", path, "--episodes", "60", "--quiet"],
+                                           capsys)
+        assert code == 0, err
+        results[name] = last_json(stdout)
     mine, ours = results["mine"], results["ours"]
     assert mine["tasks"] == ours["tasks"] == 20 and mine["episodes"] == 60
     assert ours["success_rate"] >= 0.9  # the shipped checkpoint's known quality (0.99 at 200 episodes)

@@ -11,8 +11,8 @@ from leafjax import networks
 from leafjax.cli import BadInput
 from leafjax.meta import Learner
 from tasks import make
-from tasks.registry import UnknownName
 from tasks.base import targets_layout
+from tasks.registry import UnknownName
 
 HIDDEN = (16, 16)
 

@@ -25,11 +25,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from clitools import error_lines, run_in_process, run_process
 
 import eval as eval_cli
 import train as train_cli
 from leafjax import checkpoint, demos, health, trainer
-from leafjax.cli import run_main
 from leafjax.config import Config, DataConfig
 from leafjax.meta import Learner
 from leafjax.methods import METHODS
@@ -52,14 +52,8 @@ def train_args(run_dir, data_dir, *extra) -> list[str]:
 
 def cli(main, argv, capsys) -> tuple[int, str]:
     """Runs a CLI's ``main`` as its ``__main__`` does: (exit status, stderr)."""
-    capsys.readouterr()
-    with pytest.raises(SystemExit) as exit_:
-        run_main(main, [str(a) for a in argv])
-    return exit_.value.code, capsys.readouterr().err
-
-
-def error_lines(stderr: str) -> list[str]:
-    return [line for line in stderr.strip().splitlines() if line.startswith("error")]
+    code, _, err = run_in_process(main, argv, capsys)
+    return code, err
 
 
 def latest_state(run_dir):
@@ -354,7 +348,7 @@ def test_bad_demos_through_the_real_cli(demo_run, script, fold):
     before = snapshot(run_dir)
     path = damaged_demos(demo_run, rewrite(fold, actions=at_one_element(np.nan)))
     args = argv if script == "train.py" else [str(run_dir), "--demos", str(path), "--episodes", "2"]
-    r = subprocess.run([sys.executable, script, *args], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    r = run_process(script, *args, timeout=600)
     assert r.returncode == 2, r.stderr
     assert error_lines(r.stderr) == [f"error: {path / f'fold_{fold}.npz'}: field 'actions': contains NaN or inf"]
     assert snapshot(run_dir) == before

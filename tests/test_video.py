@@ -1,24 +1,16 @@
 """Videos of the adapted policy: the effector paths they draw, and ``eval.py --video`` end to end."""
 
-import json
 import os
-import subprocess
-import sys
-from pathlib import Path
 
 import jax
 import numpy as np
 import pytest
+from clitools import ROOT, error_lines, last_json, run_in_process, run_process
 
+import eval as eval_cli
 from tasks.registry import make
 
-ROOT = Path(__file__).resolve().parents[1]
 CHECKPOINT = ROOT / "checkpoints/table1/point_nav/leaf-metric/seed0"
-
-
-def run(*args, env=None):
-    return subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=900,
-                          env={**os.environ, **(env or {})})
 
 
 @pytest.mark.parametrize("name, where", [
@@ -38,10 +30,11 @@ def test_eval_video_writes_a_gif_of_the_scene(tmp_path, biased_demos_100):
 
     out = tmp_path / "pn.gif"
     # 60 episodes on 20 tasks: the shapes of test_convert's evaluations, so their compile is reused
-    r = run("eval.py", str(CHECKPOINT), "--demos", str(biased_demos_100), "--episodes", "60", "--video", str(out),
-            "--video-episodes", "2", "--quiet")
+    # a real process: MuJoCo picks its OpenGL backend when first imported (eval.py's __main__ asks for EGL)
+    r = run_process("eval.py", CHECKPOINT, "--demos", biased_demos_100, "--episodes", "60", "--video", out,
+                    "--video-episodes", "2", "--quiet")
     assert r.returncode == 0, r.stderr
-    video = json.loads(r.stdout.strip().splitlines()[-1])["video"]
+    video = last_json(r.stdout)["video"]
     assert video["path"] == str(out) and video["episodes"] == 2
     with Image.open(out) as gif:
         assert gif.size == (400, 300) and gif.n_frames > 50
@@ -57,13 +50,13 @@ def test_eval_video_writes_a_gif_of_the_scene(tmp_path, biased_demos_100):
 def test_video_without_offscreen_gl_fails_with_one_line(tmp_path):
     if os.environ.get("DISPLAY"):
         pytest.skip("a display is present: glfw may work")
-    r = run("eval.py", str(CHECKPOINT), "--video", str(tmp_path / "x.gif"), env={"MUJOCO_GL": "glfw"})
+    r = run_process("eval.py", CHECKPOINT, "--video", tmp_path / "x.gif", env={"MUJOCO_GL": "glfw"})
     assert r.returncode == 1
-    errors = [line for line in r.stderr.splitlines() if line.startswith("error")]
+    errors = error_lines(r.stderr)
     assert len(errors) == 1 and "MUJOCO_GL=egl" in errors[0], r.stderr
     assert not (tmp_path / "x.gif").exists()
 
 
-def test_video_needs_a_known_format():
-    r = run("eval.py", str(CHECKPOINT), "--video", "out.avi")
-    assert r.returncode == 2 and "must end in .gif or .mp4" in r.stderr, r.stderr
+def test_video_needs_a_known_format(capsys):
+    code, _, err = run_in_process(eval_cli.main, [CHECKPOINT, "--video", "out.avi"], capsys)
+    assert code == 2 and "must end in .gif or .mp4" in err, err
