@@ -25,7 +25,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from clitools import error_lines, run_in_process, run_process
+from clitools import ROOT, error_lines, run_in_process, run_process
 
 import eval as eval_cli
 import train as train_cli
@@ -37,7 +37,6 @@ from leafjax.presets import get_preset
 from leafjax.trainer import dataset_path, train_folds
 from tasks.registry import FAMILIES, make
 
-ROOT = Path(__file__).resolve().parents[1]
 ITERATIONS, CHECKPOINT_EVERY, KEEP = 6, 2, 2  # checkpoints 2, 4, 6 are written; 4 and 6 are kept
 SAME = {"theta": 0.0, "phi": 0.0, "alpha": 0.0, "state": 0.0}
 
