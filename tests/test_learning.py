@@ -12,6 +12,10 @@ from leafjax.trainer import dataset_path, train_folds
 from tasks import make
 
 ITERATIONS = 26
+# Half the preset's envs per task and meta-updates per rollout batch: 2.2 s an iteration against
+# 6.0 s (2026-12-17, two such runs side by side on 2 CPU cores), and the same learning: held out
+# 1.0 after 26 iterations against 0.983, training success at or near 1.0 from about iteration 21.
+FAST = dict(envs_per_task=10, n_meta=10)
 
 
 @pytest.mark.slow
@@ -22,6 +26,7 @@ def test_point_nav_perfect_learns(tmp_path):
         iterations=ITERATIONS,
         data=dataclasses.replace(get_preset("point_nav-perfect").data, n_tasks=300),
         data_dir=str(tmp_path),
+        **FAST,
     )
     family = make("point_nav")
     learner = Learner(cfg, family)

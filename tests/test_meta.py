@@ -104,16 +104,22 @@ def test_one_inner_step_is_sgd_with_alpha(setup):
         np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-7)
 
 
-def test_train_step_vmaps_over_a_seed_axis(tiny_cfg, fold0):
-    """Several seeds in one call: vmap(train_step) over stacked states equals one run per seed."""
-    family = make(tiny_cfg.data.family)
-    learner = Learner(tiny_cfg, family)
+@pytest.fixture(scope="module")
+def tiny_step(tiny_cfg, fold0):
+    """The tiny preset's learner, its train step on fold 0, and that step jitted as the trainer jits
+    it (state donated): one trace and compile for the two tests that run it."""
+    learner = Learner(tiny_cfg, make(tiny_cfg.data.family))
     step = learner.make_train_step(fold0)
+    return learner, step, jax.jit(step, donate_argnums=0)
+
+
+def test_train_step_vmaps_over_a_seed_axis(tiny_step):
+    """Several seeds in one call: vmap(train_step) over stacked states equals one run per seed."""
+    learner, step, one_step = tiny_step
     states = [learner.init_state(s) for s in (0, 1)]
     keys = jnp.stack([jax.random.fold_in(s.key, 0) for s in states])
     stacked = jax.tree.map(lambda *x: jnp.stack(x), *states)
     both, metrics = jax.jit(jax.vmap(step))(stacked, keys)
-    one_step = jax.jit(step)
     for i, s in enumerate(states):
         one, m = one_step(s, keys[i])
         np.testing.assert_allclose(metrics["loss_last"][i], m["loss_last"], rtol=1e-4, atol=1e-6)
@@ -121,11 +127,9 @@ def test_train_step_vmaps_over_a_seed_axis(tiny_cfg, fold0):
             np.testing.assert_allclose(a, b[i], rtol=1e-4, atol=1e-6)
 
 
-def test_train_step_compiles_once(tiny_cfg, fold0):
+def test_train_step_compiles_once(tiny_step):
     """No retrace after the first iteration (a weak-typed leaf in the initial state once caused one)."""
-    family = make(tiny_cfg.data.family)
-    learner = Learner(tiny_cfg, family)
-    step = jax.jit(learner.make_train_step(fold0), donate_argnums=0)
+    learner, _, step = tiny_step
     state = learner.init_state(0)
     for it in range(3):
         state, _ = step(state, jax.random.fold_in(state.key, it))

@@ -26,6 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from clitools import ROOT, error_lines, run_in_process, run_process
+from compile_log import CompileLog
 
 import eval as eval_cli
 import train as train_cli
@@ -148,7 +149,8 @@ KILLS = [
 def test_sigkilled_run_restarted_is_bit_identical(reference, data_dir, tmp_path, capsys):
     """One run SIGKILLed at three points, each time restarted with the same command (the restarts
     are what the later kills interrupt), ends where the uninterrupted run does.  The last restart,
-    which runs to the end, is in-process (the same ``main`` with the same arguments)."""
+    which runs to the end, is in-process (the same ``main`` with the same arguments): it traces
+    and compiles its step once, so the restored state does not retrace it."""
     run_dir = tmp_path / "run"
     args = train_args(run_dir, data_dir)
     log = []
@@ -156,8 +158,10 @@ def test_sigkilled_run_restarted_is_bit_identical(reference, data_dir, tmp_path,
         at_kill = kill_when([sys.executable, "train.py", *args], run_dir / "checkpoints", name, delay)
         log.append(f"SIGKILL during {what}: checkpoints/ held {at_kill}")
     capsys.readouterr()
-    assert train_cli.main(args) == 0
+    with CompileLog("train_step") as compiled:
+        assert train_cli.main(args) == 0
     assert "resuming" in capsys.readouterr().out
+    assert (compiled.traces, compiled.compiles) == (1, 1)
     assert jax.tree.leaves(latest_state(run_dir)[0].params.phi)  # the learned loss has parameters to compare
     diffs = param_diffs(reference, run_dir)
     with capsys.disabled():
