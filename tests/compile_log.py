@@ -4,6 +4,10 @@ from __future__ import annotations
 
 import jax
 
+# XLA's default backend optimisation level, for a jit whose run outweighs its compile (the suite
+# compiles at level 0, conftest.py); passed as ``jax.jit(f, compiler_options=OPTIMISED)``.
+OPTIMISED = {"xla_backend_optimization_level": 2}
+
 TRACE_EVENT = "/jax/core/compile/jaxpr_trace_duration"
 COMPILE_EVENT = "/jax/core/compile/backend_compile_duration"
 

@@ -4,6 +4,7 @@ import dataclasses
 
 import jax
 import pytest
+from compile_log import OPTIMISED
 
 from leafjax import demos, evaluate
 from leafjax.meta import Learner
@@ -33,7 +34,7 @@ def test_point_nav_perfect_learns(tmp_path):
     path = dataset_path(cfg, family)
     train_set = demos.load_folds(path, train_folds(cfg), family)
     heldout = demos.load_fold(path, cfg.heldout_fold, family)
-    step = jax.jit(learner.make_train_step(train_set))
+    step = jax.jit(learner.make_train_step(train_set), compiler_options=OPTIMISED)
     state = learner.init_state(cfg.seed)
     successes = []
     for it in range(ITERATIONS):

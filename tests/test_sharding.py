@@ -25,7 +25,7 @@ ATOL = 1e-4
 def sharded(tmp_path_factory, tiny_data_dir):
     tmp = tmp_path_factory.mktemp("sharded")
     env = {**os.environ, "JAX_PLATFORMS": "cpu",
-           "XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false --xla_force_host_platform_device_count=4",
+           "XLA_FLAGS": f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count=4",
            "PYTHONPATH": os.pathsep.join([str(HERE.parent), os.environ.get("PYTHONPATH", "")])}
     proc = subprocess.run([sys.executable, str(HERE / "sharded_run.py"), str(tiny_data_dir), str(tmp / "runs")],
                           env=env, capture_output=True, text=True, timeout=600)
