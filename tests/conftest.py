@@ -4,11 +4,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-# The suite is compile-bound on a CPU, so XLA compiles at backend optimisation level 0: the tiny
-# preset's train step compiled in 14.3 s against 22.1 s and ran 0.16 s an iteration against 0.05;
-# the door checks (test_gripper's door family, test_shipped_door) took 272 s against 391 s
-# (2026-12-17, 2 cores).  The learning test, whose run outweighs its compile, asks for the default
-# level on its train step (compile_log.OPTIMISED).  Subprocesses inherit this.
+# The suite is compile-bound on a CPU, so XLA compiles at backend optimisation level 0 (2026-12-17,
+# 2 cores): the tiny preset's train step compiled in 14.3 s against 22.1 s and ran 0.16 s an
+# iteration against 0.05; the door checks (test_gripper's door family, test_shipped_door) took
+# 273 s on two workers against 391 s in that morning's whole-suite run.  Not everywhere a gain:
+# test_gripper's mixed family, whose rollouts weigh more than their compile, took 182 s against
+# 147 s side by side (left so).  The learning test, whose 26 iterations would run about 3 times as
+# long, asks for the default level on its train step (compile_log.OPTIMISED).  Subprocesses
+# inherit this.
 os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false --xla_backend_optimization_level=0")
 
 import dataclasses  # noqa: E402
