@@ -18,8 +18,8 @@ find_python() {
 # uv resolves and installs the same requirements in about 25 s where pip takes about 2 minutes
 # (measured on a fresh clone); pip does it wherever uv cannot be had or fails.  Unlike pip, uv
 # leaves the packages' bytecode uncompiled by default, and where PYTHONDONTWRITEBYTECODE is set
-# (as on this project's 2-core machines) every Python start then compiles jax and the rest from source again:
-# importing train.py and eval.py took 16.7 s that way against 5.0 s with --compile-bytecode.
+# (as on this project's 2-core machines) every Python start then compiles jax and the rest from
+# source again: `time python -c "import train, eval"` took 16.7 s that way against 5.0 s with it.
 install_leafjax() {
     if .venv/bin/python -m pip install "uv==0.13.15" &&
         .venv/bin/python -m uv pip install --python .venv/bin/python --compile-bytecode -e ".[test]"; then

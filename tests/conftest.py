@@ -4,14 +4,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-# The suite is compile-bound on a CPU, so XLA compiles at backend optimisation level 0 (2026-12-17,
-# 2 cores): the tiny preset's train step compiled in 14.3 s against 22.1 s and ran 0.16 s an
-# iteration against 0.05; the door checks (test_gripper's door family, test_shipped_door) took
-# 273 s on two workers against 391 s in that morning's whole-suite run.  Not everywhere a gain:
-# test_gripper's mixed family, whose rollouts weigh more than their compile, took 182 s against
-# 147 s side by side (left so).  The learning test, whose 26 iterations would run about 3 times as
-# long, asks for the default level on its train step (compile_log.OPTIMISED).  Subprocesses
-# inherit this.
+# The suite is compile-bound on a CPU, so XLA compiles at backend optimisation level 0.
+# `python -m bench.xla_level` (the tiny preset's trainer step, 2026-12-17, 2 cores): first call,
+# trace and compile, 30.6 s against 33.1 s at the default level; then 0.119 s a step against 0.042.
+# In the suite (`pytest --durations`) the door checks (test_gripper's door family,
+# test_shipped_door) took 273 s on two workers against 391 s in that morning's whole-suite run;
+# test_gripper's mixed family, whose rollouts weigh more than their compile, ran slower (left so).
+# The learning test, whose 26 iterations would run about 3 times as long, asks for the default
+# level on its train step (compile_log.OPTIMISED).  Subprocesses inherit this.
 os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false --xla_backend_optimization_level=0")
 
 import dataclasses  # noqa: E402

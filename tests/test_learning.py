@@ -13,9 +13,9 @@ from leafjax.trainer import dataset_path, train_folds
 from tasks import make
 
 ITERATIONS = 26
-# Half the preset's envs per task and meta-updates per rollout batch: 2.2 s an iteration against
-# 6.0 s (2026-12-17, two such runs side by side on 2 CPU cores), and the same learning: held out
-# 1.0 after 26 iterations against 0.983, training success at or near 1.0 from about iteration 21.
+# Half the preset's envs per task and meta-updates per rollout batch: the test took 179 s in a
+# fresh clone's suite run against 326 s before (2026-12-17, 2 cores, `pytest --durations`), and
+# learns the same: held out 1.0 after 26 iterations against 0.983 (`pytest -s` prints it).
 FAST = dict(envs_per_task=10, n_meta=10)
 
 
