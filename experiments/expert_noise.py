@@ -1,0 +1,72 @@
+"""How much exploration noise a family's task tolerates: its scripted expert under Gaussian action noise.
+
+    python -m experiments.expert_noise --family pick [--noise 0 0.1 0.2 0.3 0.4] [--episodes 48] [--seed 0]
+
+Each episode samples a task, runs the expert with ``noise * N(0, 1)`` added to every action
+component (before the env's clip to [-1, 1]), and records whether it ends in success, whether it
+succeeds at any step, and its return.  A policy trained with PPO explores with such noise (its
+Gaussian's std: ``exp(init_log_std)`` at the start), so a noise level at which even the expert
+fails is one at which rollouts show the reward nothing of the task's last stage.  Writes
+``results/expert_noise_<family>.json`` and ``.md``; README's pick section quotes it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import jax
+import jax.numpy as jnp
+
+from experiments.common import RESULTS, write
+from tasks.check import rollout_policy
+from tasks.registry import FAMILIES, make
+
+
+def noisy_expert_episodes(family, noise: float, episodes: int, seed: int) -> dict:
+    """Success at the end, success at any step and the mean return of ``episodes`` noisy-expert episodes."""
+    key_tasks, key_episodes = jax.random.split(jax.random.PRNGKey(seed))
+    tasks = jax.vmap(family.sample_task)(jax.random.split(key_tasks, episodes))
+    aim = jnp.zeros((family.goal_dim,))
+
+    def episode(key, task):
+        def policy(state, k):
+            action = family.expert(state, task, aim)
+            return action + noise * jax.random.normal(k, action.shape)
+
+        r = rollout_policy(family, task, key, policy)
+        return r.final_success, r.success.any(), r.reward.sum()
+
+    final, ever, ret = jax.jit(jax.vmap(episode))(jax.random.split(key_episodes, episodes), tasks)
+    return {"noise": noise, "episodes": episodes, "final_success": float(final.mean()),
+            "ever_success": float(ever.mean()), "mean_return": float(ret.mean())}
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--family", choices=sorted(FAMILIES), default="pick")
+    p.add_argument("--noise", type=float, nargs="+", default=[0.0, 0.1, 0.2, 0.3, 0.4])
+    p.add_argument("--episodes", type=int, default=48)
+    p.add_argument("--seed", type=int, default=0)
+    args = p.parse_args(argv)
+    if args.episodes < 1 or any(n < 0 for n in args.noise):
+        p.error("--episodes must be >= 1 and every --noise >= 0")
+    family = make(args.family)
+    rows, lines = [], [
+        f"{args.family}: the expert + noise x N(0, 1) on each action component, {args.episodes} episodes each "
+        f"(seed {args.seed}, {jax.devices()[0].platform})", "",
+        "| noise | final success | success at any step | mean return | s |", "|---|---|---|---|---|"]
+    for noise in args.noise:
+        t = time.perf_counter()
+        row = noisy_expert_episodes(family, noise, args.episodes, args.seed)
+        rows.append(row)
+        lines.append(f"| {noise:g} | {row['final_success']:.3f} | {row['ever_success']:.3f} "
+                     f"| {row['mean_return']:.1f} | {time.perf_counter() - t:.0f} |")
+        print(lines[-1], flush=True)
+    write(f"expert_noise_{args.family}", {"family": args.family, "seed": args.seed, "rows": rows},
+          "\n".join(lines) + "\n", quiet=True)
+    print("wrote", RESULTS / f"expert_noise_{args.family}.md")
+
+
+if __name__ == "__main__":
+    main()
