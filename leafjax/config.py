@@ -67,6 +67,9 @@ class Config:
     """a run directory whose latest theta starts this run (e.g. a meta-imitation run, which the
     paper found shortens meta-training on picking); alpha, phi and the optimiser start fresh.
     ``{seed}`` in it is replaced by the run's seed (one source run per seed)"""
+    init_from_log_std: bool = True
+    """with ``init_from``, take the source run's policy log-std too; off (``--no-init-from-log-std``), the
+    log-std starts at ``init_log_std`` and only the mean's weights come from the source"""
 
     # inner loop (the learned imitation procedure)
     inner_steps: int = 4

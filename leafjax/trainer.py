@@ -103,7 +103,8 @@ def init_source(cfg: Config) -> Path:
 
 
 def initial_state(learner: Learner, cfg: Config):
-    """A fresh state; with ``cfg.init_from`` its theta is that run's (same policy shape required)."""
+    """A fresh state; with ``cfg.init_from`` its theta is that run's (same policy shape required), the
+    log-std included unless ``cfg.init_from_log_std`` is off."""
     state = learner.init_state(cfg.seed)
     if not cfg.init_from:
         return state
@@ -113,6 +114,8 @@ def initial_state(learner: Learner, cfg: Config):
     if jax.tree.map(jnp.shape, theta) != jax.tree.map(jnp.shape, state.params.theta):  # structure and shapes
         raise BadInput(f"{source}: its policy does not match this run's (policy={cfg.policy}, hidden={cfg.hidden}, "
                        f"{learner.family.name} observation/action sizes); --init-from needs the same policy shape")
+    if not cfg.init_from_log_std:
+        theta = {**theta, "log_std": state.params.theta["log_std"]}
     params = state.params.replace(theta=theta)
     return state.replace(params=params, opt_state=learner.optimizer.init(params))
 
