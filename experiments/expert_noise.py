@@ -3,8 +3,9 @@
     python -m experiments.expert_noise --family pick [--noise 0 0.1 0.2 0.3 0.4] [--episodes 48] [--seed 0]
 
 Each episode samples a task, runs the expert with ``noise * N(0, 1)`` added to every action
-component (before the env's clip to [-1, 1]), and records whether it ends in success, whether it
-succeeds at any step, and its return.  A policy trained with PPO explores with such noise (its
+component (``leafjax.demos.noisy_action``, as the noisy demos are made; clipped to [-1, 1]), and
+records whether it ends in success, whether it succeeds at any step, and its return.  One compile
+serves every level.  A policy trained with PPO explores with such noise (its
 Gaussian's std: ``exp(init_log_std)`` at the start), so a noise level at which even the expert
 fails is one at which rollouts show the reward nothing of the task's last stage.  Writes
 ``results/expert_noise_<family>.json`` and ``.md``; README's pick section quotes it.
@@ -13,31 +14,38 @@ fails is one at which rollouts show the reward nothing of the task's last stage.
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 
 import jax
 import jax.numpy as jnp
 
 from experiments.common import RESULTS, write
+from leafjax.demos import noisy_action
 from tasks.check import rollout_policy
 from tasks.registry import FAMILIES, make
+
+
+@functools.lru_cache
+def episodes_fn(family):
+    """``(keys [E], tasks [E], noise) -> (final success [E], success at any step [E], return [E])``,
+    jitted once per family: ``noise`` is traced, so every level reuses the compile."""
+
+    def episode(key, task, noise):
+        def policy(state, k):
+            return noisy_action(family.expert(state, task, jnp.zeros((family.goal_dim,))), k, noise)
+
+        r = rollout_policy(family, task, key, policy)
+        return r.final_success, r.success.any(), r.reward.sum()
+
+    return jax.jit(jax.vmap(episode, in_axes=(0, 0, None)))
 
 
 def noisy_expert_episodes(family, noise: float, episodes: int, seed: int) -> dict:
     """Success at the end, success at any step and the mean return of ``episodes`` noisy-expert episodes."""
     key_tasks, key_episodes = jax.random.split(jax.random.PRNGKey(seed))
     tasks = jax.vmap(family.sample_task)(jax.random.split(key_tasks, episodes))
-    aim = jnp.zeros((family.goal_dim,))
-
-    def episode(key, task):
-        def policy(state, k):
-            action = family.expert(state, task, aim)
-            return action + noise * jax.random.normal(k, action.shape)
-
-        r = rollout_policy(family, task, key, policy)
-        return r.final_success, r.success.any(), r.reward.sum()
-
-    final, ever, ret = jax.jit(jax.vmap(episode))(jax.random.split(key_episodes, episodes), tasks)
+    final, ever, ret = episodes_fn(family)(jax.random.split(key_episodes, episodes), tasks, jnp.float32(noise))
     return {"noise": noise, "episodes": episodes, "final_success": float(final.mean()),
             "ever_success": float(ever.mean()), "mean_return": float(ret.mean())}
 

@@ -26,8 +26,7 @@ def test_init_from_takes_theta_and_refuses_another_shape(tiny_cfg, tmp_path):
     mixed = initial_state(Learner(own_std, make(cfg.data.family)), own_std).params.theta
     np.testing.assert_array_equal(mixed["log_std"], np.full_like(theta["log_std"], -2.0))
     assert not np.array_equal(theta["log_std"], mixed["log_std"])
-    for a, b in zip(jax.tree.leaves({k: v for k, v in mixed.items() if k != "log_std"}),
-                    jax.tree.leaves({k: v for k, v in theta.items() if k != "log_std"})):
+    for a, b in zip(jax.tree.leaves({**mixed, "log_std": theta["log_std"]}), jax.tree.leaves(theta)):
         np.testing.assert_array_equal(a, b)
     fresh = Learner(source, make(cfg.data.family)).init_state(source.seed).params.theta
     assert any(not np.array_equal(a, b) for a, b in zip(jax.tree.leaves(theta), jax.tree.leaves(fresh)))
