@@ -18,11 +18,14 @@ from tasks.registry import make
 RESULTS = Path("results")
 
 
-def adapted_episodes(run_dir, episodes: int, measure, demos_path=None, fold=None):
+def adapted_episodes(run_dir, episodes: int, measure, demos_path=None, fold=None, inner_steps=None, action_stds=None):
     """Runs ``measure(learner, theta', task, traj, demos)`` on ``episodes`` mean-action episodes of a run's
     adapted policy (episode e on task e mod N of the fold, as eval.py deals them; default: the run's
     held-out fold of its own demos) and returns its outputs as numpy arrays ``[episodes, ...]``.
-    The diagnostics (reacher_misses, slot_choice) share this; ``learner_for`` names the config."""
+    The diagnostics (reacher_misses, slot_choice) share this; ``learner_for`` names the config.
+    ``inner_steps``: the adaptation's step count (default: the run's).  ``action_stds`` (a list):
+    instead of the mean action, sample actions with each of these standard deviations in place of
+    the adapted policy's own (as PPO's rollouts explore), all in one program; outputs ``[stds, episodes, ...]``."""
     import jax
     import jax.numpy as jnp
 
@@ -37,15 +40,23 @@ def adapted_episodes(run_dir, episodes: int, measure, demos_path=None, fold=None
     params = jax.tree.map(lambda x: x[0], params)  # None for bc-few: adapted_theta fits from scratch
     data = load_fold(eval_dataset(cfg, learner.family, demos_path),
                      cfg.heldout_fold if fold is None else fold, learner.family)
+    steps = cfg.inner_steps if inner_steps is None else inner_steps
 
-    def one(i, key):
+    def one(i, key, log_std=None):
         demos, task = jax.tree.map(lambda x: x[i], (data.demos, data.task))
-        theta = adapted_theta(learner, params, demos, cfg.inner_steps, key)  # every method, as eval.py
-        traj = rollout(learner.family, learner.policy_mean, theta, task, key, 1, deterministic=True)
+        theta = adapted_theta(learner, params, demos, steps, key)  # every method, as eval.py
+        if log_std is not None:
+            theta = {**theta, "log_std": jnp.full_like(theta["log_std"], log_std)}
+        traj = rollout(learner.family, learner.policy_mean, theta, task, key, 1, deterministic=log_std is None)
         return measure(learner, theta, task, traj, demos)
 
     idx = jnp.arange(episodes) % data.n_tasks
-    out = jax.jit(jax.vmap(one))(idx, jax.random.split(jax.random.PRNGKey(0), episodes))
+    keys = jax.random.split(jax.random.PRNGKey(0), episodes)
+    if action_stds is None:
+        out = jax.jit(jax.vmap(one))(idx, keys)
+    else:
+        per_std = jax.vmap(one, (0, 0, None))
+        out = jax.jit(jax.vmap(per_std, (None, None, 0)))(idx, keys, jnp.log(jnp.asarray(action_stds, jnp.float32)))
     return tuple(np.asarray(x) for x in out)
 
 

@@ -4,3 +4,4 @@ python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upg
     || return 1
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
 nvidia-smi -L
+for t in .gpu/*.tar.xz; do [ -f "$t" ] && tar xJf "$t" && echo "unpacked $t"; done  # scripts/device_pack.sh
