@@ -4,4 +4,6 @@ python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upg
     || return 1
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
 nvidia-smi -L
-for t in .gpu/*.tar.xz; do [ -f "$t" ] && tar xJf "$t" && echo "unpacked $t"; done  # scripts/device_pack.sh
+for t in .gpu/*.tar.xz; do  # datasets packed by scripts/device_pack.sh
+    if [ -f "$t" ]; then tar xJf "$t" && echo "unpacked $t" || return 1; fi
+done
