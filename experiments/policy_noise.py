@@ -10,7 +10,7 @@ the train step's rollouts do, then reports the share of episodes that end in suc
 return; the mean action's success (std 0) comes first.  Episode e is on task e mod N, as in
 eval.py.  With the expert's figures from ``experiments.expert_noise`` this says whether a run
 started at a given ``--init-log-std`` sees any success to learn from.  Writes
-``results/policy_noise_<name>.json`` and ``.md`` (``--name``; default: the run dir's last two parts).
+``results/policy_noise_<name>.json`` and ``.md`` (``--name``; default: the run dir's last three parts, e.g. ``pick_meta-imitation_seed0``).
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ def main(argv=None) -> None:
         p.error("--episodes must be >= 1 and every --std > 0 (std 0, the mean action, is always reported)")
     cfg = read_config(args.run_dir)
     steps = args.inner_steps if args.inner_steps is not None else [0, cfg.inner_steps]
-    name = args.name or "_".join(Path(args.run_dir).resolve().parts[-2:])
+    name = args.name or "_".join(Path(args.run_dir).resolve().parts[-3:])
     t = time.perf_counter()
     rows = noise_rows(args.run_dir, args.std, steps, args.episodes, args.fold, args.demos)
     lines = [f"{args.run_dir} ({cfg.method}, {cfg.data.family}): adapted on fold {args.fold}, actions sampled "
