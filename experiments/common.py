@@ -23,9 +23,10 @@ def adapted_episodes(run_dir, episodes: int, measure, demos_path=None, fold=None
     adapted policy (episode e on task e mod N of the fold, as eval.py deals them; default: the run's
     held-out fold of its own demos) and returns its outputs as numpy arrays ``[episodes, ...]``.
     The diagnostics (reacher_misses, slot_choice) share this; ``learner_for`` names the config.
-    ``inner_steps``: the adaptation's step count (default: the run's).  ``action_stds`` (a list):
-    instead of the mean action, sample actions with each of these standard deviations in place of
-    the adapted policy's own (as PPO's rollouts explore), all in one program; outputs ``[stds, episodes, ...]``."""
+    ``inner_steps``: the adaptation's step count (default: the run's).  ``action_stds`` (a list): each
+    episode's adapted policy also samples its actions with each of these standard deviations in place
+    of its own (as PPO's rollouts explore), from the same start state; the outputs are then
+    ``[1 + stds, episodes, ...]``, the mean action's first."""
     import jax
     import jax.numpy as jnp
 
@@ -42,21 +43,25 @@ def adapted_episodes(run_dir, episodes: int, measure, demos_path=None, fold=None
                      cfg.heldout_fold if fold is None else fold, learner.family)
     steps = cfg.inner_steps if inner_steps is None else inner_steps
 
-    def one(i, key, log_std=None):
+    def one(i, key):
         demos, task = jax.tree.map(lambda x: x[i], (data.demos, data.task))
         theta = adapted_theta(learner, params, demos, steps, key)  # every method, as eval.py
-        if log_std is not None:
-            theta = {**theta, "log_std": jnp.full_like(theta["log_std"], log_std)}
-        traj = rollout(learner.family, learner.policy_mean, theta, task, key, 1, deterministic=log_std is None)
-        return measure(learner, theta, task, traj, demos)
+        traj = rollout(learner.family, learner.policy_mean, theta, task, key, 1, deterministic=True)
+        out = measure(learner, theta, task, traj, demos)
+        if action_stds is None:
+            return out
+
+        def sampled(log_std):  # the same adapted theta, its std replaced
+            th = {**theta, "log_std": jnp.full_like(theta["log_std"], log_std)}
+            return measure(learner, th, task, rollout(learner.family, learner.policy_mean, th, task, key, 1), demos)
+
+        noisy = jax.vmap(sampled)(jnp.log(jnp.asarray(action_stds, jnp.float32)))
+        return jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), out, noisy)
 
     idx = jnp.arange(episodes) % data.n_tasks
-    keys = jax.random.split(jax.random.PRNGKey(0), episodes)
-    if action_stds is None:
-        out = jax.jit(jax.vmap(one))(idx, keys)
-    else:
-        per_std = jax.vmap(one, (0, 0, None))
-        out = jax.jit(jax.vmap(per_std, (None, None, 0)))(idx, keys, jnp.log(jnp.asarray(action_stds, jnp.float32)))
+    out = jax.jit(jax.vmap(one))(idx, jax.random.split(jax.random.PRNGKey(0), episodes))
+    if action_stds is not None:
+        out = jax.tree.map(lambda x: jnp.moveaxis(x, 1, 0), out)
     return tuple(np.asarray(x) for x in out)
 
 

@@ -33,9 +33,8 @@ def noise_rows(run_dir, stds, inner_steps, episodes: int, fold: int, demos=None)
     """One row per (inner-step count, std): final success rate with its Wilson interval and mean return."""
     rows = []
     for k in inner_steps:
-        mean_success, mean_ret = adapted_episodes(run_dir, episodes, outcome, demos, fold, k)
         success, ret = adapted_episodes(run_dir, episodes, outcome, demos, fold, k, action_stds=stds)
-        for std, s, r in [(0.0, mean_success, mean_ret), *zip(stds, success, ret)]:
+        for std, s, r in zip([0.0, *stds], success, ret):
             n = int(s.sum())
             rows.append({"inner_steps": k, "std": std, "episodes": episodes, "successes": n,
                          "success_rate": n / episodes, "ci95": [round(x, 4) for x in wilson_interval(n, episodes)],
