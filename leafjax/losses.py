@@ -60,7 +60,7 @@ def metric_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
 
 
 class _CriticNet(nn.Module):
-    """Q_phi([s*, a*, mu]) = |mu - a*|^2 + MLP([s*, a*, mu]), a scalar; the MLP's last layer starts at 0."""
+    """The learned part of Q_phi: a scalar MLP([s*, a*, mu]) whose last layer starts at 0."""
 
     hidden: int
 
@@ -69,22 +69,33 @@ class _CriticNet(nn.Module):
         x = jnp.concatenate([obs, actions, mu], -1)
         h = jnp.tanh(nn.Dense(self.hidden)(x))
         h = jnp.tanh(nn.Dense(self.hidden)(h))
-        learned = nn.Dense(1, kernel_init=nn.initializers.zeros)(h)[..., 0]
-        return jnp.sum((mu - actions) ** 2, -1) + learned
+        return nn.Dense(1, kernel_init=nn.initializers.zeros)(h)[..., 0]
 
 
 def critic_init(key, obs_size: int, act_size: int, hidden: int):
     return _CriticNet(hidden).init(key, jnp.zeros((obs_size,)), jnp.zeros((act_size,)), jnp.zeros((act_size,)))
 
 
-def critic_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
-    """Learned critic: mean_t Q_phi(s*_t, a*_t, mu_t), a scalar MLP; equals ``l2`` at init.
+def critic_linear_init(key, obs_size: int, act_size: int, hidden: int):
+    """The critic with DAML's linear loss as its fixed part (``phi["linear"]``, learned too)."""
+    key_critic, key_linear = jax.random.split(key)
+    return {**critic_init(key_critic, obs_size, act_size, hidden),
+            "linear": linear_init(key_linear, obs_size, act_size, hidden)}
 
-    Unlike ``metric`` (a squared residual, minimised where f_phi = 0) it can shape the inner
-    gradient in any direction, e.g. past a gesture's hovering point to the handle it points at.
+
+def critic_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
+    """Learned critic: mean_t Q_phi(s*_t, a*_t, mu_t) = base_t + MLP_t, the MLP 0 at init.
+
+    The base is |mu_t - a*_t|^2 (so the loss starts as ``l2``), or DAML's linear loss
+    |W [mu_t, s*_t] + b|^2 where ``phi`` holds one (``critic-linear``: it can start as a
+    meta-imitation run's learned loss, ``--init-from-loss``). Unlike ``metric`` (a squared residual,
+    minimised where f_phi = 0) Q can shape the inner gradient in any direction, e.g. past a
+    gesture's hovering point to the handle it points at.
     """
     hidden = phi["params"]["Dense_0"]["kernel"].shape[-1]
-    return masked_mean(_CriticNet(hidden).apply(phi, demo.obs, demo.actions, mu), demo.mask)
+    learned = _CriticNet(hidden).apply({"params": phi["params"]}, demo.obs, demo.actions, mu)
+    base = linear_terms(phi["linear"], demo, mu) if "linear" in phi else jnp.sum((mu - demo.actions) ** 2, -1)
+    return masked_mean(base + learned, demo.mask)
 
 
 def linear_init(key, obs_size: int, act_size: int, hidden: int):
@@ -92,18 +103,24 @@ def linear_init(key, obs_size: int, act_size: int, hidden: int):
     return {"w": scale * jax.random.normal(key, (act_size, obs_size + act_size)), "b": jnp.zeros(act_size)}
 
 
+def linear_terms(phi, demo: Demos, mu: jax.Array) -> jax.Array:
+    """|W [mu_t, s*_t] + b|^2 at each demo step, ``[T]``."""
+    f = jnp.concatenate([mu, demo.obs], -1) @ phi["w"].T + phi["b"]
+    return jnp.sum(f**2, -1)
+
+
 def linear_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
     """DAML's learned linear loss over policy outputs and state: mean_t |W [mu_t, s*_t] + b|^2.
 
     It does not read the demo's actions (DAML learns from videos without them).
     """
-    f = jnp.concatenate([mu, demo.obs], -1) @ phi["w"].T + phi["b"]
-    return masked_mean(jnp.sum(f**2, -1), demo.mask)
+    return masked_mean(linear_terms(phi, demo, mu), demo.mask)
 
 
 LOSSES: dict[str, AdaptationLoss] = {
     "l2": AdaptationLoss(init=lambda key, o, a, h: {}, value=l2_value, needs_actions=True),
     "metric": AdaptationLoss(init=metric_init, value=metric_value, needs_actions=True),
     "critic": AdaptationLoss(init=critic_init, value=critic_value, needs_actions=True),
+    "critic-linear": AdaptationLoss(init=critic_linear_init, value=critic_value, needs_actions=True),
     "linear": AdaptationLoss(init=linear_init, value=linear_value, needs_actions=False),
 }

@@ -22,7 +22,7 @@ from leafjax.cli import BadInput
 from leafjax.config import Config
 from leafjax.demos import Demos, DemoSet
 from leafjax.losses import LOSSES, l2_value
-from leafjax.methods import get_method
+from leafjax.methods import Method, get_method
 from leafjax.rollout import Trajectory, rollout_groups
 from tasks.base import TaskFamily
 from tasks.registry import check_name
@@ -61,6 +61,17 @@ def policy_layout(cfg: Config, family: TaskFamily):
     return family.slot_layout
 
 
+CRITIC_BASES = {"l2": "critic", "linear": "critic-linear"}
+
+
+def loss_name(method: Method, cfg: Config) -> str:
+    """The adaptation loss of ``method`` under ``cfg`` (a key of LOSSES): leaf-critic's by its base."""
+    if method.loss != "critic":
+        return method.loss or "l2"
+    check_name("critic base", cfg.critic_base, CRITIC_BASES)
+    return CRITIC_BASES[cfg.critic_base]
+
+
 class Learner:
     """The pure functions of one config, built once: policy, adaptation, losses, optimiser."""
 
@@ -68,7 +79,7 @@ class Learner:
         self.cfg = cfg
         self.family = family
         self.method = get_method(cfg.method)
-        self.loss = LOSSES[self.method.loss or "l2"]
+        self.loss = LOSSES[loss_name(self.method, cfg)]
         self.layout = policy_layout(cfg, family)
         self.policy_mean = networks.make_policy(family.action_size, cfg.hidden, cfg.mean_init_scale, cfg.mask_obs,
                                                 self.layout)

@@ -16,11 +16,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from leafjax import checkpoint, demos, health, plots, progress, sharding
+from leafjax.adapt import MetaParams
 from leafjax.cli import BadInput, require_run_dir
 from leafjax.config import Config
 from leafjax.demos import N_FOLDS, DemoError
 from leafjax.logs import TensorBoardLog
-from leafjax.meta import Learner, select_region
+from leafjax.meta import Learner, loss_name, select_region
+from leafjax.methods import get_method
 from tasks.registry import make
 
 
@@ -91,10 +93,10 @@ def latest_state(learner: Learner, run_dir, cfg: Config):
     return state, step
 
 
-def run_theta(run_dir) -> dict:
-    """The policy parameters theta of ``run_dir``'s latest checkpoint."""
+def run_params(run_dir) -> tuple[Config, MetaParams]:
+    """``run_dir``'s config and the meta-learned parameters (theta, alpha, phi) of its latest checkpoint."""
     cfg = checkpoint.read_config(run_dir)
-    return latest_state(Learner(cfg, make(cfg.data.family)), run_dir, cfg)[0].params.theta
+    return cfg, latest_state(Learner(cfg, make(cfg.data.family)), run_dir, cfg)[0].params
 
 
 def init_source(cfg: Config) -> Path:
@@ -102,21 +104,49 @@ def init_source(cfg: Config) -> Path:
     return Path(cfg.init_from.replace("{seed}", str(cfg.seed)))
 
 
+def same_shapes(a, b) -> bool:
+    """Whether two pytrees have the same structure and leaf shapes."""
+    return jax.tree.map(jnp.shape, a) == jax.tree.map(jnp.shape, b)
+
+
+def source_phi(source: Path, source_loss: str, loss: str, source_phi, phi):
+    """This run's starting phi from the source run's: the same loss's, or a linear loss as the base of
+    a ``critic-linear`` Q (its MLP keeps its fresh init, whose output is 0)."""
+    if source_loss == loss:
+        return source_phi
+    if (source_loss, loss) == ("linear", "critic-linear"):
+        return {**phi, "linear": source_phi}
+    hint = " (leaf-critic takes a meta-imitation run's linear loss with --critic-base linear)" if source_loss == "linear" else ""
+    raise BadInput(f"--init-from-loss: {source}'s adaptation loss ({source_loss}) cannot start this run's ({loss}){hint}")
+
+
 def initial_state(learner: Learner, cfg: Config):
     """A fresh state; with ``cfg.init_from`` its theta is that run's (same policy shape required), the
-    log-std included unless ``cfg.init_from_log_std`` is off."""
+    log-std included unless ``cfg.init_from_log_std`` is off, and with ``cfg.init_from_loss`` its alpha
+    and phi too."""
     state = learner.init_state(cfg.seed)
     if not cfg.init_from:
         return state
     source = init_source(cfg)
     require_run_dir(source, "--init-from names no run directory")
-    theta = run_theta(source)
-    if jax.tree.map(jnp.shape, theta) != jax.tree.map(jnp.shape, state.params.theta):  # structure and shapes
+    source_cfg, src = run_params(source)
+    theta = src.theta
+    if not same_shapes(theta, state.params.theta):
         raise BadInput(f"{source}: its policy does not match this run's (policy={cfg.policy}, hidden={cfg.hidden}, "
                        f"{learner.family.name} observation/action sizes); --init-from needs the same policy shape")
     if not cfg.init_from_log_std:
         theta = {**theta, "log_std": state.params.theta["log_std"]}
     params = state.params.replace(theta=theta)
+    if cfg.init_from_loss:
+        if not same_shapes(src.alpha, params.alpha):
+            raise BadInput(f"--init-from-loss: {source} learned alpha for {source_cfg.inner_steps} inner steps, "
+                           f"this run takes {cfg.inner_steps}")
+        phi = source_phi(source, loss_name(get_method(source_cfg.method), source_cfg), loss_name(learner.method, cfg),
+                         src.phi, params.phi)
+        if not same_shapes(phi, params.phi):
+            raise BadInput(f"--init-from-loss: {source}'s adaptation loss has other shapes than this run's "
+                           f"(loss_hidden={cfg.loss_hidden})")
+        params = params.replace(alpha=src.alpha, phi=phi)
     return state.replace(params=params, opt_state=learner.optimizer.init(params))
 
 

@@ -1,14 +1,17 @@
-"""``--init-from RUN``: theta starts from another run's latest checkpoint (e.g. meta-imitation's)."""
+"""``--init-from RUN``: theta starts from another run's latest checkpoint (e.g. meta-imitation's);
+with ``--init-from-loss`` alpha and phi too, so that the first adaptation is the source's."""
 
 import dataclasses
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from leafjax.cli import BadInput
+from leafjax.demos import Demos
 from leafjax.meta import Learner
-from leafjax.trainer import initial_state, run_theta, train
+from leafjax.trainer import initial_state, run_params, train
 from tasks import make
 
 
@@ -16,7 +19,8 @@ from tasks import make
 def test_init_from_takes_theta_and_refuses_another_shape(tiny_cfg, tmp_path):
     source = dataclasses.replace(tiny_cfg, method="meta-imitation", iterations=2)
     train(source, tmp_path / f"mi{tiny_cfg.seed}", quiet=True)
-    theta = run_theta(tmp_path / f"mi{tiny_cfg.seed}")
+    _, src = run_params(tmp_path / f"mi{tiny_cfg.seed}")
+    theta = src.theta
     cfg = dataclasses.replace(tiny_cfg, method="leaf-critic", init_from=str(tmp_path / "mi{seed}"))
     state = initial_state(Learner(cfg, make(cfg.data.family)), cfg)
     for a, b in zip(jax.tree.leaves(state.params.theta), jax.tree.leaves(theta)):
@@ -36,3 +40,29 @@ def test_init_from_takes_theta_and_refuses_another_shape(tiny_cfg, tmp_path):
     wider = dataclasses.replace(cfg, hidden=(8,))
     with pytest.raises(BadInput, match="does not match"):
         initial_state(Learner(wider, make(cfg.data.family)), wider)
+    check_init_from_loss(cfg, src)
+
+
+def check_init_from_loss(cfg, src):
+    """leaf-critic with a linear base starts as the meta-imitation source: its alpha, its linear loss
+    as Q's base, so the same adapted theta'; other pairings are refused with the reason."""
+    family = make(cfg.data.family)
+    own = dataclasses.replace(cfg, critic_base="linear", init_from_loss=True)
+    learner = Learner(own, family)
+    params = initial_state(learner, own).params
+    for a, b in zip(jax.tree.leaves((params.alpha, params.phi["linear"])), jax.tree.leaves((src.alpha, src.phi))):
+        np.testing.assert_array_equal(a, b)
+    keys = jax.random.split(jax.random.PRNGKey(7), 3)
+    demos = Demos(obs=jax.random.normal(keys[0], (2, 6, family.observation_size)),
+                  actions=jax.random.normal(keys[1], (2, 6, family.action_size)), mask=jnp.ones((2, 6), bool))
+    source_learner = Learner(dataclasses.replace(cfg, method="meta-imitation"), family)
+    ours, theirs = learner.adapt(params, demos, cfg.inner_steps), source_learner.adapt(src, demos, cfg.inner_steps)
+    for a, b in zip(jax.tree.leaves(ours), jax.tree.leaves(theirs)):
+        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
+    assert any(not np.allclose(a, b) for a, b in zip(jax.tree.leaves(ours), jax.tree.leaves(src.theta)))
+    with pytest.raises(BadInput, match="--critic-base linear"):
+        l2_base = dataclasses.replace(cfg, init_from_loss=True)
+        initial_state(Learner(l2_base, family), l2_base)
+    with pytest.raises(BadInput, match=r"loss \(linear\) cannot start this run's \(metric\)"):
+        metric = dataclasses.replace(cfg, method="leaf-metric", init_from_loss=True)
+        initial_state(Learner(metric, family), metric)

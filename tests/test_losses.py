@@ -37,7 +37,21 @@ def test_learned_losses_equal_l2_at_init(name):
     np.testing.assert_allclose(LOSSES[name].value(phi, d, mu), l2_value({}, d, mu), rtol=1e-6)
 
 
-@pytest.mark.parametrize("name", ["metric", "critic", "linear"])
+def test_critic_linear_equals_its_linear_base_at_init():
+    """critic-linear's Q is DAML's linear loss (its W, b) plus an MLP that starts at 0: the loss, by
+    hand, of a given W and b."""
+    d = demo(jax.random.PRNGKey(0))
+    mu = jax.random.normal(jax.random.PRNGKey(1), (T, ACT))
+    phi = LOSSES["critic-linear"].init(jax.random.PRNGKey(2), OBS, ACT, 8)
+    w = jax.random.normal(jax.random.PRNGKey(3), (ACT, ACT + OBS))
+    phi = {**phi, "linear": {"w": w, "b": jnp.array([0.5, -1.0])}}
+    f = np.concatenate([mu, d.obs], -1) @ np.asarray(w).T + np.array([0.5, -1.0])
+    by_hand = np.sum(f[:4] ** 2) / 4  # the 4 valid steps
+    np.testing.assert_allclose(LOSSES["critic-linear"].value(phi, d, mu), by_hand, rtol=1e-5)
+    np.testing.assert_allclose(LOSSES["linear"].value(phi["linear"], d, mu), by_hand, rtol=1e-5)
+
+
+@pytest.mark.parametrize("name", ["metric", "critic", "critic-linear", "linear"])
 def test_adapted_policy_depends_on_phi(name):
     """d theta' / d phi != 0: the learned loss shapes the inner step (second order)."""
     hidden = (8,)
