@@ -98,6 +98,7 @@ BOX_JITTER_X = 0.05
 BOX_Y = (-0.15, 0.05)
 LIFT = 0.10  # m: goal location = start + LIFT * z
 PICK_RADIUS = 0.02
+PLACED_BONUS = 1.0  # box reward per step while the task's success holds (held within PICK_RADIUS)
 
 # Gripper start.
 START_LOW = (-0.1, -0.25, 0.15)
@@ -452,17 +453,20 @@ class GripperFamily(TaskFamily):
         def door():
             return self.handle_displacement(data, task)[self._door_goal(task)] >= DOOR_SUCCESS
 
-        def box():
-            j = self._box_goal(task)
-            close = jnp.linalg.norm(self.box_pos(data)[j] - self.box_goal(task)[j]) < PICK_RADIUS
-            return self.box_held(data)[j] & close
+        return self._select(task, door, lambda: self.box_placed(data, task))
 
-        return self._select(task, door, box)
+    def box_placed(self, data: mjx.Data, task: GripperTask) -> jax.Array:
+        """The goal box held within PICK_RADIUS of its goal location: a box task's success."""
+        j = self._box_goal(task)
+        close = jnp.linalg.norm(self.box_pos(data)[j] - self.box_goal(task)[j]) < PICK_RADIUS
+        return self.box_held(data)[j] & close
 
     def reward(self, data: mjx.Data, action: jax.Array, task: GripperTask) -> jax.Array:
         """Reach the goal object (minus the distance to it, m), plus task progress: the door's
         opening as a fraction of the success threshold (capped at 1, weight 2), or for a box, minus
-        its distance to the goal location plus 0.5 while it is held."""
+        its distance to the goal location, plus 0.5 while it is held and PLACED_BONUS more while it is
+        held within PICK_RADIUS of it (success): the distance alone pays 1 cm of precision 0.01 a
+        step, which PPO's noise drowns, so pick policies lifted the box past its goal (README)."""
         pos = self.gripper_pos(data)
 
         def door():
@@ -476,7 +480,7 @@ class GripperFamily(TaskFamily):
             box = self.box_pos(data)[j]
             reach = jnp.linalg.norm(box - pos)
             place = jnp.linalg.norm(box - self.box_goal(task)[j])
-            return -reach - place + 0.5 * self.box_held(data)[j]
+            return -reach - place + 0.5 * self.box_held(data)[j] + PLACED_BONUS * self.box_placed(data, task)
 
         return self._select(task, door, box)
 
