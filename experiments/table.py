@@ -34,6 +34,7 @@ class Row:
     paper: dict  # family -> the paper's success rate in % (families absent: not in the paper)
     flaw: str | None = None  # another flaw than the preset's (e.g. "mixed" demos)
     init_from: dict = field(default_factory=dict)  # family -> the row (key) whose theta starts each seed
+    config: dict = field(default_factory=dict)  # family -> Config fields of this cell over its preset's
 
     @property
     def key(self) -> str:
@@ -52,7 +53,8 @@ class Table:
 
 
 def cell_config(table: Table, family: str, row: Row, iterations: int | None):
-    cfg = dataclasses.replace(get_preset(table.presets[family], iterations=iterations), method=row.method)
+    cfg = dataclasses.replace(get_preset(table.presets[family], iterations=iterations), method=row.method,
+                              **row.config.get(family, {}))
     if family in row.init_from:  # seed s starts from seed s of that row's cell (trained first: rows go in order)
         source = cell_root(table, family, table.row(row.init_from[family])) / "seed{seed}"
         cfg = dataclasses.replace(cfg, init_from=str(source))

@@ -6,10 +6,18 @@ held-out fold and writes ``results/table2.md``, ``results/table2.json`` and the 
 ``results/table2.png``.  The last row meta-trains
 and tests leaf-critic on door with mixed demos (each demo one of perfect, biased, noisy, truncated
 or gesture).  On pick the LeaF rows start theta from the meta-imitation row's run of the same seed
-(``--init-from``), as the paper did for picking; alpha and phi start fresh.
+(``--init-from``), as the paper did for picking; leaf-metric's alpha and phi start fresh, and
+leaf-critic starts from that run's whole procedure (``PICK_CRITIC``).
 """
 
 from experiments.table import Row, Table, main
+
+# Pick leaf-critic from the meta-imitation run's whole procedure: its alpha and its linear loss as
+# Q's base (--critic-base linear --init-from-loss), so the first adaptation is that run's; at
+# std 0.05, the most at which those policies still pick (results/policy_noise_pick_*.md), with the
+# meta learning rate at which training success held there (results/pick_probes/, README).
+PICK_CRITIC = {"critic_base": "linear", "init_from_loss": True, "init_from_log_std": False, "init_log_std": -3.0,
+               "meta_lr": 3e-4}
 
 TABLE2 = Table(
     name="table2",
@@ -21,7 +29,8 @@ TABLE2 = Table(
         Row("meta-imitation", "meta-imitation", {"door": 14, "pick": 0}),
         Row("LeaF, L2 loss", "leaf-l2", {"door": 0, "pick": 0}),
         Row("LeaF, learned metric", "leaf-metric", {"door": 100, "pick": 100}, init_from={"pick": "meta-imitation"}),
-        Row("LeaF, learned critic", "leaf-critic", {"door": 100, "pick": 100}, init_from={"pick": "meta-imitation"}),
+        Row("LeaF, learned critic", "leaf-critic", {"door": 100, "pick": 100}, init_from={"pick": "meta-imitation"},
+            config={"pick": PICK_CRITIC}),
         Row("LeaF, learned critic, mixed demos", "leaf-critic", {"door": 100}, flaw="mixed"),
     ],
 )
