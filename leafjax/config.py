@@ -65,7 +65,8 @@ class Config:
 
     init_from: str = ""
     """a run directory whose latest theta starts this run (e.g. a meta-imitation run, which the
-    paper found shortens meta-training on picking); alpha, phi and the optimiser start fresh.
+    paper found shortens meta-training on picking); alpha and phi start fresh unless
+    ``init_from_loss``, the optimiser always.
     ``{seed}`` in it is replaced by the run's seed (one source run per seed)"""
     init_from_loss: bool = False
     """with ``init_from``, take the source run's inner rates alpha and adaptation loss phi too, so that

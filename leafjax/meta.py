@@ -66,9 +66,11 @@ CRITIC_BASES = {"l2": "critic", "linear": "critic-linear"}
 
 def loss_name(method: Method, cfg: Config) -> str:
     """The adaptation loss of ``method`` under ``cfg`` (a key of LOSSES): leaf-critic's by its base."""
-    if method.loss != "critic":
-        return method.loss or "l2"
     check_name("critic base", cfg.critic_base, CRITIC_BASES)
+    if method.loss != "critic":
+        if cfg.critic_base != "l2":
+            raise BadInput(f"--critic-base {cfg.critic_base}: only leaf-critic has a critic (method {method.name})")
+        return method.loss or "l2"
     return CRITIC_BASES[cfg.critic_base]
 
 

@@ -109,13 +109,13 @@ def same_shapes(a, b) -> bool:
     return jax.tree.map(jnp.shape, a) == jax.tree.map(jnp.shape, b)
 
 
-def source_phi(source: Path, source_loss: str, loss: str, source_phi, phi):
-    """This run's starting phi from the source run's: the same loss's, or a linear loss as the base of
-    a ``critic-linear`` Q (its MLP keeps its fresh init, whose output is 0)."""
+def source_phi(source: Path, source_loss: str, loss: str, theirs, phi):
+    """This run's starting phi from the source run's (``theirs``): the same loss's, or a linear loss as
+    the base of a ``critic-linear`` Q (its MLP keeps its fresh init, whose output is 0)."""
     if source_loss == loss:
-        return source_phi
+        return theirs
     if (source_loss, loss) == ("linear", "critic-linear"):
-        return {**phi, "linear": source_phi}
+        return {**phi, "linear": theirs}
     hint = " (leaf-critic takes a meta-imitation run's linear loss with --critic-base linear)" if source_loss == "linear" else ""
     raise BadInput(f"--init-from-loss: {source}'s adaptation loss ({source_loss}) cannot start this run's ({loss}){hint}")
 
@@ -125,6 +125,8 @@ def initial_state(learner: Learner, cfg: Config):
     log-std included unless ``cfg.init_from_log_std`` is off, and with ``cfg.init_from_loss`` its alpha
     and phi too."""
     state = learner.init_state(cfg.seed)
+    if cfg.init_from_loss and not cfg.init_from:
+        raise BadInput("--init-from-loss needs --init-from RUN, the run whose alpha and loss start this one")
     if not cfg.init_from:
         return state
     source = init_source(cfg)

@@ -63,6 +63,11 @@ def check_init_from_loss(cfg, src):
     with pytest.raises(BadInput, match="--critic-base linear"):
         l2_base = dataclasses.replace(cfg, init_from_loss=True)
         initial_state(Learner(l2_base, family), l2_base)
+    with pytest.raises(BadInput, match="needs --init-from"):
+        alone = dataclasses.replace(cfg, init_from="", init_from_loss=True)
+        initial_state(Learner(alone, family), alone)
+    with pytest.raises(BadInput, match="only leaf-critic"):
+        Learner(dataclasses.replace(cfg, method="leaf-metric", critic_base="linear"), family)
     with pytest.raises(BadInput, match=r"loss \(linear\) cannot start this run's \(metric\)"):
         metric = dataclasses.replace(cfg, method="leaf-metric", init_from_loss=True)
         initial_state(Learner(metric, family), metric)
