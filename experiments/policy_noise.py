@@ -21,7 +21,8 @@ import time
 from pathlib import Path
 
 from experiments.common import RESULTS, adapted_episodes, write
-from leafjax.checkpoint import config_path, read_config
+from leafjax.checkpoint import read_config
+from leafjax.cli import BadInput, require_run_dir
 from leafjax.evaluate import wilson_interval
 
 
@@ -54,8 +55,10 @@ def main(argv=None) -> None:
     args = p.parse_args(argv)
     if args.episodes < 1 or any(s <= 0 for s in args.std):
         p.error("--episodes must be >= 1 and every --std > 0 (std 0, the mean action, is always reported)")
-    if not config_path(args.run_dir).exists():
-        p.error(f"{args.run_dir}: no config.json (not a run directory written by train.py)")
+    try:
+        require_run_dir(args.run_dir)
+    except BadInput as e:
+        p.error(str(e))
     cfg = read_config(args.run_dir)
     steps = args.inner_steps if args.inner_steps is not None else [0, cfg.inner_steps]
     name = args.name or "_".join(Path(args.run_dir).resolve().parts[-3:])
