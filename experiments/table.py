@@ -66,14 +66,15 @@ def cell_root(table: Table, family: str, row: Row) -> Path:
 
 
 def train_cell(table: Table, family: str, row: Row, seeds, iterations: int | None, quiet: bool = False) -> None:
-    """Trains a cell's seeds (resuming their run dirs) and records, in ``train.json`` beside them, on
-    which devices, so that ``--stage eval`` (on another machine, say) can report it.  The record is
-    written first, so a run killed mid-training and resumed later still names both devices."""
+    """Trains a cell's seeds (resuming their run dirs) and records, in ``train.json`` beside them, which
+    seeds were trained and on which devices, so that ``--stage eval`` (on another machine, say) can
+    report it.  Seeds trained in separate calls (``--seeds 0 1``, then ``--seeds 2``) add up in one
+    record.  It is written first, so a run killed mid-training and resumed later still names both
+    devices."""
     cfg = cell_config(table, family, row, iterations)
     root = cell_root(table, family, row)
-    record = read_train_record(root)
-    if record is None or record["seeds"] != list(seeds):
-        record = {"seeds": list(seeds), "devices": []}
+    record = read_train_record(root) or {"seeds": [], "devices": []}
+    record["seeds"] = sorted(set(record["seeds"]) | set(seeds))
     if device() not in record["devices"]:
         record["devices"].append(device())
     write_train_record(root, record)
@@ -108,8 +109,9 @@ def eval_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterati
     cfg = cell_config(table, family, row, iterations)
     root = cell_root(table, family, row)
     record = read_train_record(root)
-    if record is None or record["seeds"] != list(seeds):
-        raise SystemExit(f"{root}: not trained with seeds {list(seeds)} (run --stage train first)")
+    missing = sorted(set(seeds) - set(record["seeds"] if record else []))
+    if missing:
+        raise SystemExit(f"{root}: seeds {missing} not trained (run --stage train first)")
     dirs = seed_dirs(root, seeds)
     results = evaluate_seeds(dirs, episodes)
     reached = sorted({r["checkpoint_iteration"] for r in results if r["checkpoint_iteration"] is not None})

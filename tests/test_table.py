@@ -66,6 +66,17 @@ def test_eval_of_an_untrained_cell_says_so(results_dir, monkeypatch):
         run_table(monkeypatch, "--stage", "eval", "--rows", "leaf-l2")
 
 
+def test_seeds_trained_in_separate_calls_add_up(results_dir, monkeypatch):
+    for seed in ("1", "0"):
+        monkeypatch.setattr(sys, "argv", ["table", "--seeds", seed, "--quiet", "--stage", "train", "--rows", "bc-few"])
+        table.main(TINY, "tiny table")
+    record = json.loads((results_dir / "runs" / "tinytable" / "point_nav" / "bc-few" / "train.json").read_text())
+    assert record["seeds"] == [0, 1] and record["devices"] == [common.device()]
+    monkeypatch.setattr(sys, "argv", ["table", "--seeds", "0", "1", "2", "--quiet", "--stage", "eval", "--rows", "bc-few"])
+    with pytest.raises(SystemExit, match=r"seeds \[2\] not trained"):
+        table.main(TINY, "tiny table")
+
+
 def test_trained_iterations_column():
     assert table.trained_iterations({"checkpoint_iterations": [400], "iterations": 600}) == "400/600"
     assert table.trained_iterations({"checkpoint_iterations": [390, 400], "iterations": 600}) == "390-400/600"
