@@ -75,6 +75,7 @@ def train_cell(table: Table, family: str, row: Row, seeds, iterations: int | Non
     root = cell_root(table, family, row)
     record = read_train_record(root) or {"seeds": [], "devices": []}
     record["seeds"] = sorted(set(record["seeds"]) | set(seeds))
+    record["runs"] = [r for r in train_runs(record) if not set(r) & set(seeds)] + [list(seeds)]
     if device() not in record["devices"]:
         record["devices"].append(device())
     write_train_record(root, record)
@@ -92,16 +93,24 @@ def write_train_record(root: Path, record: dict) -> None:
     (root / TRAIN_RECORD).write_text(json.dumps(record, indent=2) + "\n")
 
 
-def train_wall(run_dir: Path, record: dict) -> float:
-    """The meta-training loop's wall time over all its calls, compiles included (metrics.csv's last
-    wall_time); for methods without a loop (bc-many's fit, bc-few's nothing), the last call's."""
-    path = Path(run_dir) / "metrics.csv"
-    if path.exists():
-        with path.open() as f:
-            rows = list(csv.DictReader(f))
-        if rows:
-            return round(float(rows[-1]["wall_time"]), 1)
-    return record.get("last_call_wall_s", 0.0)
+def train_runs(record: dict) -> list[list[int]]:
+    """The seed sets that trained together (one vmapped run each); older records had one."""
+    return record.get("runs", [record["seeds"]])
+
+
+def train_wall(root: Path, record: dict) -> float:
+    """The meta-training loops' wall time over all their calls, compiles included: metrics.csv's last
+    wall_time, summed over the runs that trained the seeds; for methods without a loop (bc-many's
+    fit, bc-few's nothing), the last call's."""
+    walls = []
+    for run in train_runs(record):
+        path = seed_dirs(root, run[:1])[0] / "metrics.csv"
+        if path.exists():
+            with path.open() as f:
+                rows = list(csv.DictReader(f))
+            if rows:
+                walls.append(float(rows[-1]["wall_time"]))
+    return round(sum(walls), 1) if walls else record.get("last_call_wall_s", 0.0)
 
 
 def eval_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterations: int | None) -> dict:
@@ -118,7 +127,7 @@ def eval_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterati
     return {"family": family, "row": row.label, "key": row.key, "method": row.method, "flaw": cfg.data.flaw,
             "policy": cfg.policy,
             "paper": row.paper.get(family, "-"), "init_from": row.init_from.get(family),
-            "device": " + ".join(record["devices"]), "eval_device": device(), "train_wall_s": train_wall(dirs[0], record),
+            "device": " + ".join(record["devices"]), "eval_device": device(), "train_wall_s": train_wall(root, record),
             "iterations": cfg.iterations if get_method(cfg.method).meta_learned else None, "checkpoint_iterations": reached,
             "run_dirs": [str(d) for d in dirs], **aggregate(results)}
 
@@ -148,7 +157,7 @@ def write_table(table: Table, payload: dict) -> None:
         "",
         f"Success rate in %, mean over seeds {payload['seeds']}, {payload['episodes_per_seed']} episodes per seed; "
         "[95% Wilson interval of the pooled episodes] (seeds: 95% t-interval over seeds). "
-        "Wall time is the training of all seeds together (one vmapped run), on the device named.",
+        "Wall time is the training of all seeds (one vmapped run, or the sum of the runs that trained them), on the device named.",
         "",
         "| method | family | demos | paper | ours | iterations | train wall (s) | device |",
         "|---|---|---|---|---|---|---|---|",

@@ -71,10 +71,20 @@ def test_seeds_trained_in_separate_calls_add_up(results_dir, monkeypatch):
         monkeypatch.setattr(sys, "argv", ["table", "--seeds", seed, "--quiet", "--stage", "train", "--rows", "bc-few"])
         table.main(TINY, "tiny table")
     record = json.loads((results_dir / "runs" / "tinytable" / "point_nav" / "bc-few" / "train.json").read_text())
-    assert record["seeds"] == [0, 1] and record["devices"] == [common.device()]
+    assert record["seeds"] == [0, 1] and record["runs"] == [[1], [0]] and record["devices"] == [common.device()]
     monkeypatch.setattr(sys, "argv", ["table", "--seeds", "0", "1", "2", "--quiet", "--stage", "eval", "--rows", "bc-few"])
     with pytest.raises(SystemExit, match=r"seeds \[2\] not trained"):
         table.main(TINY, "tiny table")
+
+
+def test_train_wall_sums_the_runs_that_trained_the_seeds(tmp_path):
+    for seed, walls in ((0, [4.0, 9.5]), (1, [4.0, 9.5]), (2, [2.5])):  # seeds 0 and 1 trained together
+        (tmp_path / f"seed{seed}").mkdir()
+        rows = "".join(f"{i + 1},{w}\n" for i, w in enumerate(walls))
+        (tmp_path / f"seed{seed}" / "metrics.csv").write_text("iteration,wall_time\n" + rows)
+    assert table.train_wall(tmp_path, {"seeds": [0, 1, 2], "runs": [[0, 1], [2]]}) == 12.0
+    assert table.train_wall(tmp_path, {"seeds": [0, 1, 2]}) == 9.5  # an older record: one vmapped run
+    assert table.train_wall(tmp_path / "none", {"seeds": [0], "last_call_wall_s": 3.0}) == 3.0
 
 
 def test_trained_iterations_column():
