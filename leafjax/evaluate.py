@@ -20,6 +20,9 @@ from leafjax.meta import Learner
 from leafjax.rollout import rollout
 
 EVAL_CHUNK = 50  # episodes per jitted call (one compile for all; the progress bar moves per chunk)
+# Config fields that only shape meta-training, not the adapted policy evaluated from a checkpoint: runs
+# that differ in these alone (seeds of a cell, one stopped sooner) evaluate together.
+TRAINING_ONLY = frozenset({"seed", "iterations"})
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
@@ -153,8 +156,8 @@ def eval_dataset(cfg, family, demos_path=None) -> Path:
 
 def evaluate_runs(run_dirs, fold=None, demos_path=None, episodes: int = 200, inner_steps=None, seed: int = 0,
                   log=print) -> list[dict]:
-    """Evaluates runs of one config that differ only in their seed, in one vmapped call: a result
-    per run.  ``inner_steps`` None: the runs' own count."""
+    """Evaluates runs of one config that differ only in ``TRAINING_ONLY`` fields (their seed, say), in
+    one vmapped call: a result per run.  ``inner_steps`` None: the runs' own count."""
     return evaluate_runs_at_steps(run_dirs, (inner_steps,), fold, demos_path, episodes, seed, log)[0]
 
 
@@ -172,8 +175,8 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
         require_run_dir(d)
     cfgs = [checkpoint.read_config(d) for d in run_dirs]
     cfg = cfgs[0]
-    if any(changed_fields(cfg, c) not in ([], ["seed"]) for c in cfgs):
-        raise BadInput("runs evaluated together must differ only in their seed")
+    if any(not set(changed_fields(cfg, c)) <= TRAINING_ONLY for c in cfgs):
+        raise BadInput(f"runs evaluated together must differ only in {' and '.join(sorted(TRAINING_ONLY))}")
     fold = cfg.heldout_fold if fold is None else fold
     if not 0 <= fold < N_FOLDS:
         raise BadInput(f"--fold {fold}: folds are 0..{N_FOLDS - 1}")

@@ -6,6 +6,7 @@ a JAX start each.
 """
 
 import json
+import shutil
 
 import pytest
 from clitools import error_lines, last_json, run_in_process, run_process
@@ -51,6 +52,24 @@ def test_eval_prints_the_json_contract(tiny_run, capsys):
 
     (adapted,), (alone,) = evaluate_runs_at_steps([tiny_run], (None, 0), episodes=12, log=lambda *_: None)
     assert adapted == out and alone["inner_steps"] == 0
+
+
+@pytest.mark.slow
+def test_runs_that_differ_in_training_length_evaluate_together(tiny_run, tmp_path):
+    from leafjax.cli import BadInput
+    from leafjax.evaluate import evaluate_runs
+
+    def copy(name, **changes):
+        run = shutil.copytree(tiny_run, tmp_path / name)
+        cfg = json.loads((run / "config.json").read_text())
+        (run / "config.json").write_text(json.dumps({**cfg, **changes}))
+        return run
+
+    longer = copy("longer", iterations=600)  # the same checkpoint, a run planned longer
+    first, again = evaluate_runs([tiny_run, longer], episodes=8, log=lambda *_: None)
+    assert first["success_rate"] == again["success_rate"] and first["checkpoint_iteration"] == 3
+    with pytest.raises(BadInput, match="must differ only in iterations and seed"):
+        evaluate_runs([tiny_run, copy("other", entropy_coef=0.5)], episodes=8, log=lambda *_: None)
 
 
 @pytest.mark.slow
