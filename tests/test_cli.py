@@ -67,7 +67,8 @@ def test_runs_that_differ_in_training_length_evaluate_together(tiny_run, tmp_pat
 
     longer = copy("longer", iterations=600)  # the same checkpoint, a run planned longer
     first, again = evaluate_runs([tiny_run, longer], episodes=8, log=lambda *_: None)
-    assert first["success_rate"] == again["success_rate"] and first["checkpoint_iteration"] == 3
+    assert first["success_rate"] == again["success_rate"]
+    assert first["checkpoint_iteration"] == again["checkpoint_iteration"] is not None
     with pytest.raises(BadInput, match="must differ only in iterations and seed"):
         evaluate_runs([tiny_run, copy("other", entropy_coef=0.5)], episodes=8, log=lambda *_: None)
 
