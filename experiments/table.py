@@ -12,7 +12,6 @@ eval`` only evaluates what was trained and writes the table, so the two can run 
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import json
 from dataclasses import dataclass, field
@@ -21,7 +20,7 @@ from pathlib import Path
 from experiments.common import RESULTS, aggregate, device, evaluate_seeds, fmt_rate, seed_dirs, train_method, write
 from leafjax import progress
 from leafjax.methods import get_method
-from leafjax.plots import table_bars
+from leafjax.plots import read_metrics, table_bars
 from leafjax.presets import get_preset
 
 TRAIN_RECORD = "train.json"  # beside a cell's seed run dirs: the training's device and wall time
@@ -102,14 +101,9 @@ def train_wall(root: Path, record: dict) -> float:
     """The meta-training loops' wall time over all their calls, compiles included: metrics.csv's last
     wall_time, summed over the runs that trained the seeds; for methods without a loop (bc-many's
     fit, bc-few's nothing), the last call's."""
-    walls = []
-    for run in train_runs(record):
-        path = seed_dirs(root, run[:1])[0] / "metrics.csv"
-        if path.exists():
-            with path.open() as f:
-                rows = list(csv.DictReader(f))
-            if rows:
-                walls.append(float(rows[-1]["wall_time"]))
+    paths = [seed_dirs(root, run[:1])[0] / "metrics.csv" for run in train_runs(record)]
+    columns = [read_metrics(p).get("wall_time") for p in paths if p.exists()]
+    walls = [c[-1] for c in columns if c]
     return round(sum(walls), 1) if walls else record.get("last_call_wall_s", 0.0)
 
 
