@@ -222,12 +222,12 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
                 checkpoint.save(mgr, s)
         return [{} for _ in seeds]
     logs = [MetricsLog(d / "metrics.csv", start) for d in run_dirs]
+    walls_before = [log.wall_time for log in logs]
     mesh = sharding.mesh_for(cfg)
     train_step = jit_train_step(learner, train_set, mesh)
     state = sharding.replicate(stack(states), mesh)
     boards = [TensorBoardLog(d, start) for d in run_dirs]
-    t0 = time.perf_counter() - logs[0].wall_time
-    t_prev = time.perf_counter()
+    t_start = t_prev = time.perf_counter()  # each seed's wall time goes on from its own (seeds resumed in new groupings)
     metrics = [{} for _ in seeds]
     bar = progress.bar(range(start, cfg.iterations), initial=start, total=cfg.iterations, disable=quiet,
                desc=f"{cfg.method} {cfg.data.family}-{cfg.data.flaw}", unit="it")
@@ -236,9 +236,9 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
         host = jax.device_get(batch_metrics)
         metrics = [{k: float(v[i]) for k, v in host.items()} for i in range(len(seeds))]
         now = time.perf_counter()
-        wall, iteration_s, t_prev = now - t0, now - t_prev, now
-        for log, board, m in zip(logs, boards, metrics):
-            row = {"iteration": it + 1, "wall_time": wall, "iteration_s": iteration_s, **m}
+        iteration_s, t_prev = now - t_prev, now
+        for log, board, m, wall in zip(logs, boards, metrics, walls_before):
+            row = {"iteration": it + 1, "wall_time": wall + now - t_start, "iteration_s": iteration_s, **m}
             log.append(row)
             board.append(row)
         bar.set_postfix(success=f"{np.mean([m['train_success'] for m in metrics]):.2f}")

@@ -83,6 +83,29 @@ def test_resume_continues_from_the_checkpoint(tiny_run, tiny_data_dir, capsys):
 
 
 @pytest.mark.slow
+def test_seeds_resumed_in_another_grouping_keep_their_own_wall_time(tiny_cfg, tmp_path):
+    import csv
+    import dataclasses
+
+    from leafjax.plots import read_metrics
+    from leafjax.trainer import train_seeds
+
+    dirs = [tmp_path / "seed0", tmp_path / "seed1"]
+    train_seeds(dataclasses.replace(tiny_cfg, iterations=2), [0, 1], dirs, quiet=True)
+    metrics = dirs[1] / "metrics.csv"
+    rows = list(csv.DictReader(metrics.open()))
+    with metrics.open("w", newline="") as f:  # as if seed 1 had trained 1000 s longer, in another call
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows({**r, "wall_time": float(r["wall_time"]) + 1000} for r in rows)
+    train_seeds(dataclasses.replace(tiny_cfg, iterations=3), [1, 0], dirs[::-1], quiet=True)
+    for d, offset in zip(dirs, (0, 1000)):
+        m = read_metrics(d / "metrics.csv")
+        assert m["wall_time"][2] - m["wall_time"][1] == pytest.approx(m["iteration_s"][2], abs=0.05)  # 6 digits
+        assert offset < m["wall_time"][1] < offset + 1000
+
+
+@pytest.mark.slow
 def test_bc_few_trains_in_eval(tmp_path, tiny_data_dir, capsys):
     run_dir = tmp_path / "bc"
     code, _, err = run_in_process(train_cli.main, ["--preset", "tiny", "--method", "bc-few", "--run-dir", run_dir,
