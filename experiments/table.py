@@ -73,6 +73,10 @@ def train_cell(table: Table, family: str, row: Row, seeds, iterations: int | Non
     cfg = cell_config(table, family, row, iterations)
     root = cell_root(table, family, row)
     record = read_train_record(root) or {"seeds": [], "devices": []}
+    split = [r for r in train_runs(record) if set(r) & set(seeds) and set(r) != set(seeds)]
+    if split:  # train_wall sums the runs' walls: a seed trained in two groupings would be counted wrong
+        raise SystemExit(f"{root}: seeds {list(seeds)} overlap the runs {split} that trained before; "
+                         "resume each run with its own seeds")
     record["seeds"] = sorted(set(record["seeds"]) | set(seeds))
     record["runs"] = [r for r in train_runs(record) if not set(r) & set(seeds)] + [list(seeds)]
     if device() not in record["devices"]:

@@ -84,20 +84,17 @@ def test_resume_continues_from_the_checkpoint(tiny_run, tiny_data_dir, capsys):
 
 @pytest.mark.slow
 def test_seeds_resumed_in_another_grouping_keep_their_own_wall_time(tiny_cfg, tmp_path):
-    import csv
     import dataclasses
 
     from leafjax.plots import read_metrics
-    from leafjax.trainer import train_seeds
+    from leafjax.trainer import MetricsLog, train_seeds
 
     dirs = [tmp_path / "seed0", tmp_path / "seed1"]
     train_seeds(dataclasses.replace(tiny_cfg, iterations=2), [0, 1], dirs, quiet=True)
-    metrics = dirs[1] / "metrics.csv"
-    rows = list(csv.DictReader(metrics.open()))
-    with metrics.open("w", newline="") as f:  # as if seed 1 had trained 1000 s longer, in another call
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows({**r, "wall_time": float(r["wall_time"]) + 1000} for r in rows)
+    log = MetricsLog(dirs[1] / "metrics.csv", resume_step=2)
+    for row in log.rows:  # as if seed 1 had trained 1000 s longer, in another call
+        row["wall_time"] = float(row["wall_time"]) + 1000
+    log.flush()
     train_seeds(dataclasses.replace(tiny_cfg, iterations=3), [1, 0], dirs[::-1], quiet=True)
     for d, offset in zip(dirs, (0, 1000)):
         m = read_metrics(d / "metrics.csv")

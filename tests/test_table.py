@@ -75,6 +75,9 @@ def test_seeds_trained_in_separate_calls_add_up(results_dir, monkeypatch):
     monkeypatch.setattr(sys, "argv", ["table", "--seeds", "0", "1", "2", "--quiet", "--stage", "eval", "--rows", "bc-few"])
     with pytest.raises(SystemExit, match=r"seeds \[2\] not trained"):
         table.main(TINY, "tiny table")
+    monkeypatch.setattr(sys, "argv", ["table", "--seeds", "0", "1", "--quiet", "--stage", "train", "--rows", "bc-few"])
+    with pytest.raises(SystemExit, match=r"overlap the runs \[\[1\], \[0\]\]"):
+        table.main(TINY, "tiny table")
 
 
 def test_train_wall_sums_the_runs_that_trained_the_seeds(tmp_path):
