@@ -4,7 +4,8 @@
 
 Each ``seed*`` run dir of the source becomes one of the destination with its config.json,
 metrics.csv, learning curve and only the checkpoint that ``eval.py`` would use (the newest usable
-one), so the copy evaluates exactly like the original.
+one), so the copy evaluates exactly like the original.  A cell's ``train.json`` (which seeds trained
+together, on which devices) is copied too, so the copy can be resumed in the same seed groups.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import argparse
 import shutil
 from pathlib import Path
 
+from experiments.table import TRAIN_RECORD
 from leafjax import checkpoint, plots
 from leafjax.evaluate import learner_for
 from leafjax.trainer import latest_state
@@ -43,6 +45,8 @@ def main(argv=None) -> int:
     for run in runs:
         dest = args.dest / run.name if run != args.src else args.dest
         print(f"{run} -> {dest} (iteration {ship_run(run, dest)})")
+    if (args.src / TRAIN_RECORD).exists():
+        shutil.copy2(args.src / TRAIN_RECORD, args.dest / TRAIN_RECORD)
     return 0
 
 

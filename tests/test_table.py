@@ -57,6 +57,7 @@ def test_train_then_eval_stages(results_dir, monkeypatch):
     assert ship.main([str(cell), str(results_dir / "shipped")]) == 0
     shipped = results_dir / "shipped" / "seed1"
     assert sorted(p.name for p in (shipped / "checkpoints").iterdir()) == ["3"]
+    assert json.loads((results_dir / "shipped" / "train.json").read_text()) == record  # resumable in its seed groups
     again = evaluate_runs([shipped], episodes=8, log=lambda *_: None)[0]
     assert again["success_rate"] == leaf["per_seed"][1] and again["checkpoint_iteration"] == 3
 
