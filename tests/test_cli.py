@@ -36,6 +36,7 @@ def test_train_writes_config_checkpoints_and_metrics(tiny_run):
 def test_eval_prints_the_json_contract(tiny_run, capsys):
     r = run_process("eval.py", tiny_run, "--episodes", "12")
     assert r.returncode == 0, r.stderr
+    assert len(r.stdout.strip().splitlines()) == 1, r.stdout  # the JSON line alone (no library chatter)
     out = last_json(r.stdout)
     for key in ("task", "method", "flaw", "fold", "episodes", "success_rate", "ci95"):
         assert key in out
