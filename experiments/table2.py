@@ -15,9 +15,11 @@ from experiments.table import Row, Table, main
 # Pick leaf-critic from the meta-imitation run's whole procedure: its alpha and its linear loss as
 # Q's base (--critic-base linear --init-from-loss), so the first adaptation is that run's; at
 # std 0.05, the most at which those policies still pick (results/policy_noise_pick_*.md), with the
-# meta learning rate at which training success held there (results/pick_probes/, README).
+# meta learning rate at which training success held there (results/pick_probes/, README), a tenth of it
+# from iteration 430 on, where training success had levelled off since about 300 (as reacher's preset
+# steps down at its plateau).
 PICK_CRITIC = {"critic_base": "linear", "init_from_loss": True, "init_from_log_std": False, "init_log_std": -3.0,
-               "meta_lr": 3e-4}
+               "meta_lr": 3e-4, "meta_lr_drop_at": 430, "meta_lr_drop": 0.1}
 
 TABLE2 = Table(
     name="table2",
