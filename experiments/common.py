@@ -69,10 +69,15 @@ def seed_dirs(root: Path, seeds) -> list[Path]:
     return [Path(root) / f"seed{s}" for s in seeds]
 
 
+def record_dataset(cfg: Config) -> Path:
+    """``cfg``'s dataset folder, recorded first if it is not there yet."""
+    return dataset_path(cfg, make(cfg.data.family))
+
+
 def train_method(cfg: Config, seeds, root: Path, quiet: bool = True) -> tuple[list[Path], float]:
     """Trains ``cfg`` under every seed (one vmapped run); returns the run dirs and the wall time."""
     dirs = seed_dirs(root, seeds)
-    dataset_path(cfg, make(cfg.data.family))  # generated outside the timing
+    record_dataset(cfg)  # outside the timing
     t = time.perf_counter()
     train_seeds(cfg, list(seeds), dirs, quiet=quiet)
     return dirs, time.perf_counter() - t

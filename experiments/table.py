@@ -6,7 +6,8 @@ bar chart ``results/NAME.png``, :func:`leafjax.plots.table_bars`) as soon as it 
 interrupted run keeps what it measured and a rerun of some cells keeps the rest.
 Run dirs go under ``results/runs/NAME/FAMILY/ROW`` (so ``eval.py`` can re-check any of them).
 ``--stage train`` only trains (resuming, e.g. across 10-minute accelerator calls) and ``--stage
-eval`` only evaluates what was trained and writes the table, so the two can run on different machines.
+eval`` only evaluates what was trained and writes the table, so the two can run on different machines;
+``--stage data`` only records the cells' datasets (on a CPU, say, to pack and carry to the GPU).
 """
 
 from __future__ import annotations
@@ -17,7 +18,17 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from experiments.common import RESULTS, aggregate, device, evaluate_seeds, fmt_rate, seed_dirs, train_method, write
+from experiments.common import (
+    RESULTS,
+    aggregate,
+    device,
+    evaluate_seeds,
+    fmt_rate,
+    record_dataset,
+    seed_dirs,
+    train_method,
+    write,
+)
 from leafjax import progress
 from leafjax.methods import get_method
 from leafjax.plots import read_metrics, table_bars
@@ -180,9 +191,10 @@ def main(table: Table, doc: str) -> None:
     p.add_argument("--rows", nargs="+", default=[r.key for r in table.rows], choices=[r.key for r in table.rows],
                    help="rows by method (method+flaw for a row with other demos)")
     p.add_argument("--iterations", type=int, default=None, help="override the presets' (smoke tests only)")
-    p.add_argument("--stage", choices=["all", "train", "eval"], default="all",
+    p.add_argument("--stage", choices=["all", "train", "eval", "data"], default="all",
                    help="train: only train the cells (resuming their run dirs), e.g. on the GPU; eval: only evaluate "
-                        "trained cells and write the table, e.g. on a CPU; all: both")
+                        "trained cells and write the table, e.g. on a CPU; all: both; data: only record the cells' "
+                        "datasets (printing their folders), e.g. to carry them to the GPU")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     args = p.parse_args()
     progress.set_quiet(args.quiet)
@@ -190,6 +202,10 @@ def main(table: Table, doc: str) -> None:
     redo = {(f, r.key) for f, r in cells}
     payload = {"title": table.title, "seeds": args.seeds, "episodes_per_seed": args.episodes,
                "rows": previous_rows(table, args.seeds, args.episodes, redo)}
+    if args.stage == "data":
+        for family, row in cells:
+            print(record_dataset(cell_config(table, family, row, args.iterations)))
+        return
     if args.stage == "train":
         for family, row in progress.bar(cells, desc=f"{table.name} (training)", unit="row"):
             train_cell(table, family, row, args.seeds, args.iterations, quiet=args.quiet)

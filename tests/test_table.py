@@ -2,6 +2,7 @@
 
 import json
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -95,3 +96,12 @@ def test_trained_iterations_column():
     assert table.trained_iterations({"checkpoint_iterations": [400], "iterations": 600}) == "400/600"
     assert table.trained_iterations({"checkpoint_iterations": [390, 400], "iterations": 600}) == "390-400/600"
     assert table.trained_iterations({"checkpoint_iterations": [None], "iterations": None}) == "-"
+
+
+def test_data_stage_records_the_cells_datasets_and_trains_nothing(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)  # no data/ yet: the stage must record it
+    monkeypatch.setattr(table, "RESULTS", tmp_path / "results")
+    run_table(monkeypatch, "--stage", "data", "--rows", "leaf-l2")
+    folder = Path(capsys.readouterr().out.strip().splitlines()[-1])
+    assert folder.parent == Path("data") and (folder / "metadata.json").is_file()
+    assert not (tmp_path / "results").exists()  # nothing trained, no table
