@@ -4,6 +4,8 @@ python3 -m pip install -q --no-index --no-deps --no-compile --no-cache-dir --upg
     || return 1
 export PYTHONPATH=/tmp/site:$PWD PYTHONUNBUFFERED=1
 nvidia-smi -L
-for t in .gpu/*.tar.xz; do  # datasets packed by scripts/device_pack.sh
-    if [ -f "$t" ]; then tar xJf "$t" && echo "unpacked $t" || return 1; fi
+for t in .gpu/*.tar.xz; do  # datasets packed by scripts/device_pack.sh; a warm machine keeps data/
+    [ -f "$t" ] || continue
+    if [ -f "data/$(basename "$t" .tar.xz)/metadata.json" ]; then echo "already unpacked: $t"; continue; fi
+    tar xJf "$t" && echo "unpacked $t" || return 1
 done
