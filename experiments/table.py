@@ -199,9 +199,6 @@ def main(table: Table, doc: str) -> None:
     args = p.parse_args()
     progress.set_quiet(args.quiet)
     cells = [(f, table.row(k)) for f in args.families for k in args.rows if f in table.row(k).paper]
-    redo = {(f, r.key) for f, r in cells}
-    payload = {"title": table.title, "seeds": args.seeds, "episodes_per_seed": args.episodes,
-               "rows": previous_rows(table, args.seeds, args.episodes, redo)}
     if args.stage == "data":
         for family, row in cells:
             print(record_dataset(cell_config(table, family, row, args.iterations)))
@@ -210,6 +207,9 @@ def main(table: Table, doc: str) -> None:
         for family, row in progress.bar(cells, desc=f"{table.name} (training)", unit="row"):
             train_cell(table, family, row, args.seeds, args.iterations, quiet=args.quiet)
         return
+    redo = {(f, r.key) for f, r in cells}
+    payload = {"title": table.title, "seeds": args.seeds, "episodes_per_seed": args.episodes,
+               "rows": previous_rows(table, args.seeds, args.episodes, redo)}
     bar = progress.bar(cells, desc=table.name, unit="row")
     for family, row in bar:
         if args.stage == "all":
