@@ -43,9 +43,10 @@ PRESETS: dict[str, tuple[Config, str]] = {
     # 600 iterations); with slots it reached 62% after 150 (README). 1500 iterations, not 600: 79% held out, not 70%
     # (training success flat near 0.80 from about 700 on). Then 200 at a tenth of the meta learning rate: training
     # success 0.80 -> 0.86 over the first 100 (seed 0 on training fold 0 0.86 -> 0.92), 0.89 over the next, and
-    # still rising over 300 more at that rate (0.92-0.94 over 1900-2000): 2000 in all (README)
+    # still rising over 300 more at that rate (0.92-0.94 over 1900-2000): 2000 in all, then 300 more, fixed before
+    # iteration 2001 (held out 87.2 at 2000, about half a point per 100 since 1700): 2300 (README)
     "reacher-biased": (
-        Config(data=DataConfig(family="reacher", flaw="biased", bias=0.10), method="leaf-metric", iterations=2000,
+        Config(data=DataConfig(family="reacher", flaw="biased", bias=0.10), method="leaf-metric", iterations=2300,
                meta_lr_drop_at=1500, meta_lr_drop=0.1, policy="slots", **{**_FAST_2D, "envs_per_task": 40}),
         "Table 1, reacher: LeaF from demos biased by 10 cm",
     ),
