@@ -179,8 +179,9 @@ def write_table(table: Table, payload: dict) -> None:
         policy = f", {r['policy']} policy" if r.get("policy", "mlp") != "mlp" else ""
         lines.append(f"| {r['row']} (`{r['method']}`{policy}{init}) | {r['family']} | {r.get('flaw', '')} | {r['paper']} | "
                      f"{fmt_rate(r)} | {trained_iterations(r)} | {r['train_wall_s']} | {r['device']} |")
-    write(table.name, payload, "\n".join(lines) + "\n", quiet=True)
-    table_bars({**payload, "rows": cells}, RESULTS / f"{table.name}.png", table.title)
+    ordered = {**payload, "rows": cells}  # the JSON in the table's order too, whichever rows were rerun
+    write(table.name, ordered, "\n".join(lines) + "\n", quiet=True)
+    table_bars(ordered, RESULTS / f"{table.name}.png", table.title)
 
 
 def main(table: Table, doc: str) -> None:

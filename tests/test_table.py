@@ -92,6 +92,20 @@ def test_train_wall_sums_the_runs_that_trained_the_seeds(tmp_path):
     assert table.train_wall(tmp_path / "none", {"seeds": [0], "last_call_wall_s": 3.0}) == 3.0
 
 
+def test_table_files_list_rows_in_the_tables_order(tmp_path, monkeypatch):
+    """A rerun row is appended to the payload; the JSON, like the markdown, lists rows in the table's order."""
+    monkeypatch.setattr(table, "RESULTS", tmp_path)
+    monkeypatch.setattr(common, "RESULTS", tmp_path)
+    cell = {"family": "point_nav", "paper": 0, "method": "", "row": "", "train_wall_s": 1.0, "device": "cpu",
+            "mean": 0.5, "per_seed": [0.5], "seeds": 1, "episodes_per_seed": 2, "pooled_ci95": [0.1, 0.9], "seed_ci95": [0.5, 0.5]}
+    rows = [{**cell, "key": "bc-few", "method": "bc-few"}, {**cell, "key": "leaf-l2", "method": "leaf-l2"}]
+    table.write_table(TINY, {"title": "t", "seeds": [0], "episodes_per_seed": 2, "rows": rows})
+    written = json.loads((tmp_path / "tinytable.json").read_text())["rows"]
+    assert [r["key"] for r in written] == ["leaf-l2", "bc-few"]
+    md = (tmp_path / "tinytable.md").read_text()
+    assert md.index("`leaf-l2`") < md.index("`bc-few`")
+
+
 def test_trained_iterations_column():
     assert table.trained_iterations({"checkpoint_iterations": [400], "iterations": 600}) == "400/600"
     assert table.trained_iterations({"checkpoint_iterations": [390, 400], "iterations": 600}) == "390-400/600"
