@@ -45,10 +45,11 @@ class Row:
     flaw: str | None = None  # another flaw than the preset's (e.g. "mixed" demos)
     init_from: dict = field(default_factory=dict)  # family -> the row (key) whose theta starts each seed
     config: dict = field(default_factory=dict)  # family -> Config fields of this cell over its preset's
+    variant: str = ""  # names a second row of the same method and flaw (its config differs) in the key
 
     @property
     def key(self) -> str:
-        return self.method if self.flaw is None else f"{self.method}+{self.flaw}"
+        return "+".join([self.method] + [part for part in (self.flaw, self.variant) if part])
 
 
 @dataclass(frozen=True)
@@ -190,7 +191,7 @@ def main(table: Table, doc: str) -> None:
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--families", nargs="+", default=list(table.presets), choices=list(table.presets))
     p.add_argument("--rows", nargs="+", default=[r.key for r in table.rows], choices=[r.key for r in table.rows],
-                   help="rows by method (method+flaw for a row with other demos)")
+                   help="rows by method (method+flaw for a row with other demos, +variant for a second config)")
     p.add_argument("--iterations", type=int, default=None, help="override the presets' (smoke tests only)")
     p.add_argument("--stage", choices=["all", "train", "eval", "data"], default="all",
                    help="train: only train the cells (resuming their run dirs), e.g. on the GPU; eval: only evaluate "

@@ -3,9 +3,10 @@
 ``python -m experiments.table2 [--seeds 0 1 2] [--episodes 200] [--families door pick] [--rows ...]``
 trains each row from its family's ``*-gesture`` preset on the GPU, evaluates each seed on the
 held-out fold and writes ``results/table2.md``, ``results/table2.json`` and the bar chart
-``results/table2.png``.  The last row meta-trains
+``results/table2.png``.  The second-to-last row meta-trains
 and tests leaf-critic on door with mixed demos (each demo one of perfect, biased, noisy, truncated
-or gesture).  On pick the LeaF rows start theta from the meta-imitation row's run of the same seed
+or gesture); the one after it, door leaf-metric with PPO's early stop of the meta-updates.  On
+pick the LeaF rows start theta from the meta-imitation row's run of the same seed
 (``--init-from``), as the paper did for picking; leaf-metric's alpha and phi start fresh, and
 leaf-critic starts from that run's whole procedure (``PICK_CRITIC``).
 """
@@ -21,6 +22,12 @@ from experiments.table import Row, Table, main
 PICK_CRITIC = {"critic_base": "linear", "init_from_loss": True, "init_from_log_std": False, "init_log_std": -3.0,
                "meta_lr": 3e-4, "meta_lr_drop_at": 430, "meta_lr_drop": 0.1}
 
+# Door leaf-metric's second row: PPO's early stop of the meta-updates, after the first row's seeds 0
+# and 1 collapsed near iteration 580 (README).  0.2 from its training logs, fixed before it trained:
+# above the last-update KL of 99% of the stable mixed-demos row's iterations (0.12-0.13), below the
+# 0.31 that came two iterations before seed 0's collapse.
+DOOR_METRIC_TARGET_KL = 0.2
+
 TABLE2 = Table(
     name="table2",
     title="Table 2: learning from gesture demonstrations (held-out fold)",
@@ -34,6 +41,8 @@ TABLE2 = Table(
         Row("LeaF, learned critic", "leaf-critic", {"door": 100, "pick": 100}, init_from={"pick": "meta-imitation"},
             config={"pick": PICK_CRITIC}),
         Row("LeaF, learned critic, mixed demos", "leaf-critic", {"door": 100}, flaw="mixed"),
+        Row("LeaF, learned metric, PPO early stop at KL 0.2", "leaf-metric", {"door": 100},
+            config={"door": {"target_kl": DOOR_METRIC_TARGET_KL}}, variant="kl"),
     ],
 )
 

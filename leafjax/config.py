@@ -116,6 +116,11 @@ class Config:
     weight_decay: float = 1e-4
     meta_grad_clip: float = 1.0
     ppo_clip: float = 0.2
+    target_kl: float = 0.0
+    """PPO's early stop of the meta-updates (0: off, all n_meta always): once an update starts from
+    params whose approximate KL from the rollout policy exceeds this, no more are taken that
+    iteration.  Adam takes full-size steps even on a fully clipped batch's near-zero gradient, and
+    large inner rates alpha magnify them (door leaf-metric's collapse, README, Table 2)"""
     entropy_coef: float = 0.01
     gamma: float = 0.995
     gae_lambda: float = 0.97

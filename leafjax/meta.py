@@ -191,18 +191,39 @@ class Learner:
     def meta_updates(self, params: MetaParams, opt_state, batch: MetaBatch, iteration=0):
         """``n_meta`` AdamW steps on the outer loss (each re-adapts) at ``iteration`` (it sets the
         step-down of the rate, :func:`meta_lr_factor`): ((params, opt_state), per-step
-        (loss, aux, grad_norm) with a leading axis n_meta)."""
+        (loss, aux, grad_norm) with a leading axis n_meta); ``aux["applied"]`` says which updates the
+        result keeps (all, unless ``target_kl`` is set: :meth:`kl_guarded_updates`)."""
         factor = meta_lr_factor(self.cfg, iteration)
 
-        def update(carry, _):
-            params, opt_state = carry
+        def step(params, opt_state):
             (loss, aux), grads = jax.value_and_grad(self.outer_loss, has_aux=True)(params, batch)
             updates, opt_state = self.optimizer.update(grads, opt_state, params)
             if factor is not None:
                 updates = jax.tree.map(lambda u: factor * u, updates)
             return (optax.apply_updates(params, updates), opt_state), (loss, aux, optax.tree.norm(grads))
 
-        return jax.lax.scan(update, (params, opt_state), None, length=self.cfg.n_meta)
+        if self.cfg.target_kl > 0:
+            return self.kl_guarded_updates(step, params, opt_state, batch)
+        (params, opt_state), (loss, aux, grad_norm) = jax.lax.scan(lambda carry, _: step(*carry), (params, opt_state),
+                                                                   None, length=self.cfg.n_meta)
+        return (params, opt_state), (loss, {**aux, "applied": jnp.ones(self.cfg.n_meta, bool)}, grad_norm)
+
+    def kl_guarded_updates(self, step, params: MetaParams, opt_state, batch: MetaBatch):
+        """The meta-updates with PPO's early stop: each update first measures the approximate KL of
+        its starting params from the rollout policy, and from the first where it exceeds
+        ``target_kl`` none is applied.  The first update always is (it starts at the rollout
+        policy), so an iteration never stands still; the result may pass the target by one update."""
+        target = self.cfg.target_kl
+
+        def update(carry, _):
+            current, stopped = carry
+            new, out = step(*current)
+            stopped = stopped | (out[1]["approx_kl"] > target)
+            return (keep_if(stopped, current, new), stopped), (out, ~stopped)
+
+        (result, _), ((loss, aux, grad_norm), applied) = jax.lax.scan(
+            update, ((params, opt_state), jnp.zeros((), bool)), None, length=self.cfg.n_meta)
+        return result, (loss, {**aux, "applied": applied}, grad_norm)
 
     def make_train_step(self, train_set: DemoSet, shard=lambda tree: tree):
         """``train_step(state, key) -> (state, metrics)``, closing over the training demos.
@@ -232,6 +253,7 @@ class Learner:
                 "clip_frac": aux["clip_frac"][-1],
                 "entropy": aux["entropy"][-1],
                 "grad_norm": grad_norm.mean(),
+                "meta_steps": aux["applied"].sum(),
                 **alpha_stats(params.alpha),
                 "nonfinite": health.nonfinite_flags(loss, grad_norm, params.theta, params.alpha, params.phi),
             }
@@ -293,6 +315,11 @@ def meta_lr_factor(cfg: Config, iteration):
     if cfg.meta_lr_drop_at <= 0 or cfg.meta_lr_drop == 1.0:
         return None
     return jnp.where(iteration >= cfg.meta_lr_drop_at, cfg.meta_lr_drop, 1.0)
+
+
+def keep_if(keep, old, new):
+    """``old`` where the scalar ``keep`` is true, else ``new``, leaf by leaf."""
+    return jax.tree.map(lambda o, n: jnp.where(keep, o, n), old, new)
 
 
 def alpha_stats(alpha) -> dict:

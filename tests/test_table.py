@@ -119,3 +119,15 @@ def test_data_stage_records_the_cells_datasets_and_trains_nothing(tmp_path, monk
     folder = Path(capsys.readouterr().out.strip().splitlines()[-1])
     assert folder.parent == Path("data") and (folder / "metadata.json").is_file()
     assert not (tmp_path / "results").exists()  # nothing trained, no table
+
+
+def test_a_variant_row_has_its_own_key_run_dir_and_config():
+    """Table 2's door leaf-metric with the KL early stop: a second leaf-metric row, apart from the first."""
+    from experiments.table2 import DOOR_METRIC_TARGET_KL, TABLE2
+
+    assert Row("m", "leaf-critic", {}, flaw="mixed", variant="kl").key == "leaf-critic+mixed+kl"
+    kl_row, plain = TABLE2.row("leaf-metric+kl"), TABLE2.row("leaf-metric")
+    cfg = table.cell_config(TABLE2, "door", kl_row, None)
+    assert (cfg.method, cfg.data.flaw, cfg.target_kl) == ("leaf-metric", "gesture", DOOR_METRIC_TARGET_KL) and cfg.target_kl > 0
+    assert table.cell_config(TABLE2, "door", plain, None).target_kl == 0
+    assert table.cell_root(TABLE2, "door", kl_row) != table.cell_root(TABLE2, "door", plain)
