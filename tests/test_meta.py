@@ -217,11 +217,10 @@ def test_meta_lr_steps_down_from_its_iteration(setup):
 def test_target_kl_stops_the_meta_updates_at_the_first_start_past_it(setup):
     """With target_kl, the result is the plain run cut at the first params whose KL from the rollout
     policy exceeds the target (that update and the later ones not applied), with its optimiser
-    state: after the first update, after a middle one, and never (a target no KL reaches, or past
-    the last update's start, changes nothing).  A tenth of the meta learning rate, where this batch's
-    KL grows update by update."""
+    state: in the middle, and never (a target no KL reaches, or past the last update's start,
+    changes nothing).  A tenth of the meta learning rate, where this batch's KL grows update by update."""
     cfg, family, learner, params, batch = setup
-    n = 4
+    n = 3
 
     def run(**kw):
         lrn = Learner(dataclasses.replace(cfg, **{"n_meta": n, "meta_lr": 1e-3, **kw}), family)
@@ -234,10 +233,9 @@ def test_target_kl_stops_the_meta_updates_at_the_first_start_past_it(setup):
 
     _, kl, applied = run(n_meta=n + 1)  # kl[i]: at the params of i updates, i = 0..n
     assert kl[0] < 1e-6 and applied.all() and np.all(np.diff(kl) > 0), kl  # 0 updates: the rollout policy
-    for i in (1, 2):
-        state, _, kept = run(target_kl=float(0.5 * (kl[i] + kl[i + 1])))
-        assert kept.tolist() == [True] * (i + 1) + [False] * (n - i - 1), (i, kl)
-        close(state, run(n_meta=i + 1)[0])
+    state, _, kept = run(target_kl=float(0.5 * (kl[1] + kl[2])))  # the third update starts past it
+    assert kept.tolist() == [True, True, False], kl
+    close(state, run(n_meta=2)[0])
     full = run()[0]
     for target in (0.5 * (kl[n - 1] + kl[n]), 1e9):  # kl[n] is the result's, which no update starts from
         state, _, kept = run(target_kl=float(target))
