@@ -7,20 +7,24 @@ held-out fold and writes ``results/table2.md``, ``results/table2.json`` and the 
 and tests leaf-critic on door with mixed demos (each demo one of perfect, biased, noisy, truncated
 or gesture); the one after it, door leaf-metric with PPO's early stop of the meta-updates.  On
 pick the LeaF rows start theta from the meta-imitation row's run of the same seed
-(``--init-from``), as the paper did for picking; leaf-metric's alpha and phi start fresh, and
-leaf-critic starts from that run's whole procedure (``PICK_CRITIC``).
+(``--init-from``), as the paper did for picking, at a std of 0.05 (``PICK_LEAF``); leaf-metric's
+alpha and phi start fresh, and leaf-critic starts from that run's whole procedure (``PICK_CRITIC``).
 """
 
 from experiments.table import Row, Table, main
 
-# Pick leaf-critic from the meta-imitation run's whole procedure: its alpha and its linear loss as
-# Q's base (--critic-base linear --init-from-loss), so the first adaptation is that run's; at
-# std 0.05, the most at which those policies still pick (results/policy_noise_pick_*.md), with the
-# meta learning rate at which training success held there (results/pick_probes/, README), a tenth of it
-# from iteration 430 on, where training success had levelled off since about 300 (as reacher's preset
-# steps down at its plateau).
-PICK_CRITIC = {"critic_base": "linear", "init_from_loss": True, "init_from_log_std": False, "init_log_std": -3.0,
-               "meta_lr": 3e-4, "meta_lr_drop_at": 430, "meta_lr_drop": 0.1}
+# Pick's LeaF rows start from the meta-imitation theta at std 0.05, the most at which those policies
+# still pick (results/policy_noise_pick_*.md; at the source's 0.37 no training rollout picks), with
+# the meta learning rate at which training success held there (results/pick_probes/, README), a
+# tenth of it from iteration 430 on, where leaf-critic's training success had levelled off since
+# about 300 (as reacher's preset steps down at its plateau).  Leaf-critic also takes that run's alpha
+# and its linear loss as Q's base (--critic-base linear --init-from-loss), so its first adaptation
+# is that run's; leaf-metric's alpha and metric start fresh.  Leaf-metric's settings were fixed on
+# 2026-12-20 before the row trained (a first start at std 0.37, dropped, picked in none of its first
+# 20 iterations' training rollouts).
+PICK_LEAF = {"init_from_log_std": False, "init_log_std": -3.0, "meta_lr": 3e-4, "meta_lr_drop_at": 430,
+             "meta_lr_drop": 0.1}
+PICK_CRITIC = {"critic_base": "linear", "init_from_loss": True, **PICK_LEAF}
 
 # Door leaf-metric's second row: PPO's early stop of the meta-updates, after the first row's seeds 0
 # and 1 collapsed near iteration 580 (README).  0.2 from its training logs, fixed before it trained:
@@ -37,7 +41,8 @@ TABLE2 = Table(
         Row("learning from scratch (many)", "bc-many", {"door": 0, "pick": 0}),
         Row("meta-imitation", "meta-imitation", {"door": 14, "pick": 0}),
         Row("LeaF, L2 loss", "leaf-l2", {"door": 0, "pick": 0}),
-        Row("LeaF, learned metric", "leaf-metric", {"door": 100, "pick": 100}, init_from={"pick": "meta-imitation"}),
+        Row("LeaF, learned metric", "leaf-metric", {"door": 100, "pick": 100}, init_from={"pick": "meta-imitation"},
+            config={"pick": PICK_LEAF}),
         Row("LeaF, learned critic", "leaf-critic", {"door": 100, "pick": 100}, init_from={"pick": "meta-imitation"},
             config={"pick": PICK_CRITIC}),
         Row("LeaF, learned critic, mixed demos", "leaf-critic", {"door": 100}, flaw="mixed"),
