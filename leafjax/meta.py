@@ -192,38 +192,28 @@ class Learner:
         """``n_meta`` AdamW steps on the outer loss (each re-adapts) at ``iteration`` (it sets the
         step-down of the rate, :func:`meta_lr_factor`): ((params, opt_state), per-step
         (loss, aux, grad_norm) with a leading axis n_meta); ``aux["applied"]`` says which updates the
-        result keeps (all, unless ``target_kl`` is set: :meth:`kl_guarded_updates`)."""
+        result keeps.  With ``target_kl``, PPO's early stop: each update first measures the approximate
+        KL of its starting params from the rollout policy, and from the first where it exceeds the
+        target none is applied.  The first always is (it starts at the rollout policy), so an
+        iteration never stands still; the result may pass the target by one update."""
         factor = meta_lr_factor(self.cfg, iteration)
-
-        def step(params, opt_state):
-            (loss, aux), grads = jax.value_and_grad(self.outer_loss, has_aux=True)(params, batch)
-            updates, opt_state = self.optimizer.update(grads, opt_state, params)
-            if factor is not None:
-                updates = jax.tree.map(lambda u: factor * u, updates)
-            return (optax.apply_updates(params, updates), opt_state), (loss, aux, optax.tree.norm(grads))
-
-        if self.cfg.target_kl > 0:
-            return self.kl_guarded_updates(step, params, opt_state, batch)
-        (params, opt_state), (loss, aux, grad_norm) = jax.lax.scan(lambda carry, _: step(*carry), (params, opt_state),
-                                                                   None, length=self.cfg.n_meta)
-        return (params, opt_state), (loss, {**aux, "applied": jnp.ones(self.cfg.n_meta, bool)}, grad_norm)
-
-    def kl_guarded_updates(self, step, params: MetaParams, opt_state, batch: MetaBatch):
-        """The meta-updates with PPO's early stop: each update first measures the approximate KL of
-        its starting params from the rollout policy, and from the first where it exceeds
-        ``target_kl`` none is applied.  The first update always is (it starts at the rollout
-        policy), so an iteration never stands still; the result may pass the target by one update."""
-        target = self.cfg.target_kl
+        target_kl = self.cfg.target_kl
 
         def update(carry, _):
-            current, stopped = carry
-            new, out = step(*current)
-            stopped = stopped | (out[1]["approx_kl"] > target)
-            return (keep_if(stopped, current, new), stopped), (out, ~stopped)
+            (params, opt_state), stopped = carry
+            (loss, aux), grads = jax.value_and_grad(self.outer_loss, has_aux=True)(params, batch)
+            updates, new_opt_state = self.optimizer.update(grads, opt_state, params)
+            if factor is not None:
+                updates = jax.tree.map(lambda u: factor * u, updates)
+            new = (optax.apply_updates(params, updates), new_opt_state)
+            if target_kl > 0:  # off, the program is the plain n_meta updates
+                stopped = stopped | (aux["approx_kl"] > target_kl)
+                new = keep_if(stopped, (params, opt_state), new)
+            return (new, stopped), (loss, {**aux, "applied": ~stopped}, optax.tree.norm(grads))
 
-        (result, _), ((loss, aux, grad_norm), applied) = jax.lax.scan(
-            update, ((params, opt_state), jnp.zeros((), bool)), None, length=self.cfg.n_meta)
-        return result, (loss, {**aux, "applied": applied}, grad_norm)
+        (result, _), per_step = jax.lax.scan(update, ((params, opt_state), jnp.zeros((), bool)), None,
+                                             length=self.cfg.n_meta)
+        return result, per_step
 
     def make_train_step(self, train_set: DemoSet, shard=lambda tree: tree):
         """``train_step(state, key) -> (state, metrics)``, closing over the training demos.

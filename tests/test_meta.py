@@ -211,9 +211,6 @@ def test_meta_lr_steps_down_from_its_iteration(setup):
         Learner(dataclasses.replace(drop, meta_lr_drop=0.0), family)
 
 
-
-
-
 def test_target_kl_stops_the_meta_updates_at_the_first_start_past_it(setup):
     """With target_kl, the result is the plain run cut at the first params whose KL from the rollout
     policy exceeds the target (that update and the later ones not applied), with its optimiser
