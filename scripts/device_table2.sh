@@ -1,5 +1,5 @@
-# One lent-GPU call of Table 2's training (run with carry [".whl", ".gpu"]; datasets packed under
-# .gpu by scripts/device_pack.sh, or recorded in the call):
+# One lent-GPU call of Table 2's training, run with carry [".whl", ".gpu/<family's dataset>.tar.xz"]
+# (packed by scripts/device_pack.sh; without it the call records the dataset, ~50 s):
 #   BUDGET=560 FAMILY=door ROWS="leaf-metric+kl" bash scripts/device_table2.sh
 # Each row resumes its run dirs under results/runs (a warm machine keeps them) or starts fresh, trains
 # within what is left of BUDGET seconds, and its run dirs come back as $OUT/FAMILY_ROW.tgz (16 MiB a
