@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,7 +30,8 @@ from experiments.common import (
     train_method,
     write,
 )
-from leafjax import progress
+from leafjax import checkpoint, progress
+from leafjax.config import to_dict, to_json
 from leafjax.methods import get_method
 from leafjax.plots import read_metrics, table_bars
 from leafjax.presets import get_preset
@@ -70,6 +72,20 @@ def cell_config(table: Table, family: str, row: Row, iterations: int | None):
         source = cell_root(table, family, table.row(row.init_from[family])) / "seed{seed}"
         cfg = dataclasses.replace(cfg, init_from=str(source))
     return cfg if row.flaw is None else dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, flaw=row.flaw))
+
+
+def config_fingerprint(cfg) -> str:
+    """A short hash of a cell's config, the same for all its seeds: the definition a row was evaluated under."""
+    return hashlib.sha256(to_json(dataclasses.replace(cfg, seed=0)).encode()).hexdigest()[:12]
+
+
+def config_changes(trained, cfg) -> list[str]:
+    """The fields (``data.flaw``, say) in which a run's config differs from ``cfg``, its seed aside."""
+    def flat(c):
+        d = to_dict(dataclasses.replace(c, seed=0))
+        return {**{k: v for k, v in d.items() if k != "data"}, **{f"data.{k}": v for k, v in d["data"].items()}}
+    old, new = flat(trained), flat(cfg)
+    return sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
 
 
 def cell_root(table: Table, family: str, row: Row) -> Path:
@@ -132,25 +148,46 @@ def eval_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterati
     if missing:
         raise SystemExit(f"{root}: seeds {missing} not trained (run --stage train first)")
     dirs = seed_dirs(root, seeds)
+    for d in dirs:  # a row stands for its current definition only if its checkpoints trained under it
+        changed = config_changes(checkpoint.read_config(d), cfg)
+        if changed:
+            raise SystemExit(f"{d}: trained with another config than the cell's now (fields {', '.join(changed)}); "
+                             "train the cell again under its current definition (a fresh run dir)")
     results = evaluate_seeds(dirs, episodes)
     reached = sorted({r["checkpoint_iteration"] for r in results if r["checkpoint_iteration"] is not None})
     return {"family": family, "row": row.label, "key": row.key, "method": row.method, "flaw": cfg.data.flaw,
-            "policy": cfg.policy,
+            "policy": cfg.policy, "config": config_fingerprint(cfg), "stale": None,
             "paper": row.paper.get(family, "-"), "init_from": row.init_from.get(family),
             "device": " + ".join(record["devices"]), "eval_device": device(), "train_wall_s": train_wall(root, record),
             "iterations": cfg.iterations if get_method(cfg.method).meta_learned else None, "checkpoint_iterations": reached,
             "run_dirs": [str(d) for d in dirs], **aggregate(results)}
 
 
-def previous_rows(table: Table, seeds, episodes: int, redo: set) -> list[dict]:
-    """Cells of an earlier run with the same seeds and episodes that this run does not redo."""
+def previous_rows(table: Table, seeds, episodes: int, redo: set, iterations: int | None = None) -> list[dict]:
+    """Cells of an earlier run with the same seeds and episodes that this run does not redo, each marked
+    with :func:`staleness` (``stale``: why it no longer stands for its row, or None)."""
     path = RESULTS / f"{table.name}.json"
     if not path.exists():
         return []
     old = json.loads(path.read_text())
     if old.get("seeds") != list(seeds) or old.get("episodes_per_seed") != episodes:
         return []
-    return [r for r in old["rows"] if (r["family"], r.get("key", r["method"])) not in redo]
+    kept = [r for r in old["rows"] if (r["family"], r.get("key", r["method"])) not in redo]
+    return [{**r, "stale": staleness(table, r, iterations)} for r in kept]
+
+
+def staleness(table: Table, cell: dict, iterations: int | None = None) -> str | None:
+    """Why an evaluated cell no longer stands for the table's row of its key (None: it does): the row
+    is gone, its config was not recorded when it was evaluated, or the row is now defined otherwise."""
+    rows = {r.key: r for r in table.rows}
+    row = rows.get(cell.get("key", cell["method"]))
+    if row is None or cell["family"] not in row.paper:
+        return "not a row of the table now"
+    if not cell.get("config"):
+        return "evaluated before configs were fingerprinted: not checked against the row's definition"
+    if cell["config"] != config_fingerprint(cell_config(table, cell["family"], row, iterations)):
+        return "the row's config changed after this was evaluated: evaluate it again"
+    return None
 
 
 def trained_iterations(row: dict) -> str:
@@ -172,14 +209,19 @@ def write_table(table: Table, payload: dict) -> None:
         "| method | family | demos | paper | ours | iterations | train wall (s) | device |",
         "|---|---|---|---|---|---|---|---|",
     ]
+    notes = {}  # reason -> its footnote number
     order = {r.key: i for i, r in enumerate(table.rows)}
     families = list(table.presets)
     cells = sorted(payload["rows"], key=lambda r: (families.index(r["family"]), order.get(r.get("key", r["method"]), 99)))
     for r in cells:
         init = f", θ from `{r['init_from']}`" if r.get("init_from") else ""
         policy = f", {r['policy']} policy" if r.get("policy", "mlp") != "mlp" else ""
-        lines.append(f"| {r['row']} (`{r['method']}`{policy}{init}) | {r['family']} | {r.get('flaw', '')} | {r['paper']} | "
+        stale = f" [{notes.setdefault(r['stale'], len(notes) + 1)}]" if r.get("stale") else ""
+        lines.append(f"| {r['row']} (`{r['method']}`{policy}{init}){stale} | {r['family']} | {r.get('flaw', '')} | {r['paper']} | "
                      f"{fmt_rate(r)} | {trained_iterations(r)} | {r['train_wall_s']} | {r['device']} |")
+    if notes:
+        lines += ["", "Rows marked [n] may not stand for the table's row now:"]
+        lines += [f"[{n}] {reason}." for reason, n in notes.items()]
     ordered = {**payload, "rows": cells}  # the JSON in the table's order too, whichever rows were rerun
     write(table.name, ordered, "\n".join(lines) + "\n", quiet=True)
     table_bars(ordered, RESULTS / f"{table.name}.png", table.title)
@@ -211,7 +253,10 @@ def main(table: Table, doc: str) -> None:
         return
     redo = {(f, r.key) for f, r in cells}
     payload = {"title": table.title, "seeds": args.seeds, "episodes_per_seed": args.episodes,
-               "rows": previous_rows(table, args.seeds, args.episodes, redo)}
+               "rows": previous_rows(table, args.seeds, args.episodes, redo, args.iterations)}
+    for r in payload["rows"]:
+        if r["stale"]:
+            print(f"warning: {table.name} keeps {r['family']} {r.get('key', r['method'])}, marked: {r['stale']}")
     bar = progress.bar(cells, desc=table.name, unit="row")
     for family, row in bar:
         if args.stage == "all":

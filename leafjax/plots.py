@@ -95,12 +95,16 @@ def table_bars(payload: dict, out, title: str | None = None) -> Path:
         if paper:
             ax.bar(*zip(*paper), 0.4, label="paper", color="0.75")
         ax.bar([x + 0.2 for x in xs], ours, 0.4, yerr=err, capsize=3, label="ours (95% CI)", color="tab:blue")
-        ax.set_xticks(list(xs), [r.get("key", r["method"]) for r in rs], rotation=30, ha="right", fontsize=8)
+        labels = [r.get("key", r["method"]) + ("*" if r.get("stale") else "") for r in rs]
+        ax.set_xticks(list(xs), labels, rotation=30, ha="right", fontsize=8)
         ax.set_ylim(0, 105)
         ax.set_title(f"{title}\n{family}", fontsize=9)
         ax.set_ylabel("held-out success (%)")
     axes[0][0].legend(fontsize=8)
-    fig.tight_layout()
+    stale = any(r.get("stale") for r in rows)  # experiments.table's marks: the markdown gives each reason
+    if stale:
+        fig.text(0.01, 0.01, "* may not stand for the row's current definition (see the table's notes)", fontsize=7)
+    fig.tight_layout(rect=(0, 0.05 if stale else 0, 1, 1))
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return Path(out)

@@ -1,5 +1,6 @@
 """The paper-table runner (experiments/table.py): train on one machine, evaluate on another."""
 
+import dataclasses
 import json
 import sys
 from pathlib import Path
@@ -8,6 +9,7 @@ import pytest
 
 from experiments import common, ship, table
 from experiments.table import Row, Table
+from leafjax import checkpoint
 from leafjax.evaluate import evaluate_runs
 
 TINY = Table(
@@ -131,3 +133,40 @@ def test_a_variant_row_has_its_own_key_run_dir_and_config():
     assert (cfg.method, cfg.data.flaw, cfg.target_kl) == ("leaf-metric", "gesture", DOOR_METRIC_TARGET_KL) and cfg.target_kl > 0
     assert table.cell_config(TABLE2, "door", plain, None).target_kl == 0
     assert table.cell_root(TABLE2, "door", kl_row) != table.cell_root(TABLE2, "door", plain)
+
+
+def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch):
+    """An earlier run's cell stands for its row only under the config it was evaluated with."""
+    cfg = table.cell_config(TINY, "point_nav", TINY.row("leaf-l2"), None)
+    cell = {"family": "point_nav", "key": "leaf-l2", "method": "leaf-l2", "config": table.config_fingerprint(cfg)}
+    assert table.staleness(TINY, cell) is None
+    assert table.config_fingerprint(dataclasses.replace(cfg, seed=3)) == cell["config"]  # seeds share a definition
+    assert "changed" in table.staleness(TINY, cell, iterations=7)  # the cell's config now has 7 iterations
+    changed = Table(TINY.name, TINY.title, TINY.presets, [Row("LeaF, L2 loss", "leaf-l2", {"point_nav": 100},
+                                                              config={"point_nav": {"inner_lr": 0.5}})])
+    assert "changed" in table.staleness(changed, cell)
+    assert "not checked" in table.staleness(TINY, {**cell, "config": None})
+    assert table.staleness(TINY, {**cell, "key": "leaf-metric"}) == "not a row of the table now"
+
+    monkeypatch.setattr(table, "RESULTS", tmp_path)
+    monkeypatch.setattr(common, "RESULTS", tmp_path)
+    old = {**cell, "row": "LeaF, L2 loss", "paper": 100, "train_wall_s": 1.0, "device": "cpu", "mean": 0.5,
+           "per_seed": [0.5], "seeds": 1, "episodes_per_seed": 2, "pooled_ci95": [0.1, 0.9], "seed_ci95": [0.5, 0.5]}
+    (tmp_path / "tinytable.json").write_text(json.dumps({"seeds": [0], "episodes_per_seed": 2, "rows": [old]}))
+    assert table.previous_rows(changed, [0], 2, redo=set())[0]["stale"].startswith("the row's config changed")
+    assert table.previous_rows(TINY, [0], 2, redo=set())[0]["stale"] is None
+    table.write_table(changed, {"title": "t", "seeds": [0], "episodes_per_seed": 2,
+                                "rows": table.previous_rows(changed, [0], 2, redo=set())})
+    md = (tmp_path / "tinytable.md").read_text()
+    assert "(`leaf-l2`) [1] |" in md and "[1] the row's config changed after this was evaluated" in md
+
+
+def test_eval_refuses_checkpoints_trained_under_another_definition(results_dir):
+    """A cell trained, then redefined (another flaw here), must be trained again, not evaluated as the new row."""
+    row = TINY.row("leaf-l2")
+    cfg = table.cell_config(TINY, "point_nav", row, None)
+    root = table.cell_root(TINY, "point_nav", row)
+    table.write_train_record(root, {"seeds": [0], "devices": ["cpu"]})
+    checkpoint.write_config(root / "seed0", dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, flaw="noisy")))
+    with pytest.raises(SystemExit, match=r"seed0: trained with another config .*fields data\.flaw\)"):
+        table.eval_cell(TINY, "point_nav", row, [0], episodes=2, iterations=None)
