@@ -5,8 +5,8 @@ trains each row from its family's ``*-gesture`` preset on the GPU, evaluates eac
 held-out fold and writes ``results/table2.md``, ``results/table2.json`` and the bar chart
 ``results/table2.png``.  The second-to-last row meta-trains
 and tests leaf-critic on door with mixed demos (each demo one of perfect, biased, noisy, truncated
-or gesture); the one after it, door leaf-metric with PPO's early stop of the meta-updates, and the last, door
-leaf-metric with its meta learning rate a tenth after iteration 200.  On
+or gesture); the one after it, door leaf-metric with PPO's early stop of the meta-updates, and the
+last, door leaf-metric with its meta learning rate a tenth after iteration 200.  On
 pick the LeaF rows start theta from the meta-imitation row's run of the same seed
 (``--init-from``), as the paper did for picking, at a std of 0.05 (``PICK_LEAF``); leaf-metric's
 alpha and phi start fresh, and leaf-critic starts from that run's whole procedure (``PICK_CRITIC``).
@@ -33,13 +33,13 @@ PICK_CRITIC = {"critic_base": "linear", "init_from_loss": True, **PICK_LEAF}
 # 0.31 that came two iterations before seed 0's collapse.
 DOOR_METRIC_TARGET_KL = 0.2
 
-# Door leaf-metric's third row: the meta learning rate a tenth after iteration 200 (from 201 on), fixed on
-# 2026-12-22 before it trains, from the two rows' training logs (no held-out episode): their seeds
-# that learned peaked by iterations 101-200 (training success 0.93 and 0.94 over 101-200 in the
+# Door leaf-metric's third row: the meta learning rate a tenth after iteration 200 (from 201 on),
+# fixed on 2026-12-22 before it trains, from the two rows' training logs (no held-out episode): their
+# seeds that learned peaked by iterations 101-200 (training success 0.93 and 0.94 over 101-200 in the
 # first row; 0.96 in the second's seed 2, whose seed 0 peaked at 130) and then fell as |alpha| grew
-# (to 5.8 and 8.5 at the first row's collapses); in the second row the first update alone passed KL 0.2 in 590 and 596 of seeds 0 and
-# 1's 600 iterations, so an early stop cannot bound a step at meta lr 0.01.  As pick's rows and
-# reacher's preset step down at a plateau.
+# (to 5.8 and 8.5 at the first row's collapses); in the second row the first update alone passed KL
+# 0.2 in 590 and 596 of seeds 0 and 1's 600 iterations, so an early stop cannot bound a step at meta
+# lr 0.01.  As pick's rows and reacher's preset step down at a plateau.
 DOOR_METRIC_STEP_DOWN = {"meta_lr_drop_at": 200, "meta_lr_drop": 0.1}
 
 TABLE2 = Table(

@@ -133,6 +133,9 @@ def test_a_variant_row_has_its_own_key_run_dir_and_config():
     assert (cfg.method, cfg.data.flaw, cfg.target_kl) == ("leaf-metric", "gesture", DOOR_METRIC_TARGET_KL) and cfg.target_kl > 0
     assert table.cell_config(TABLE2, "door", plain, None).target_kl == 0
     assert table.cell_root(TABLE2, "door", kl_row) != table.cell_root(TABLE2, "door", plain)
+    step = table.cell_config(TABLE2, "door", TABLE2.row("leaf-metric+step200"), None)  # the third: only the step-down
+    assert table.config_changes(step, table.cell_config(TABLE2, "door", plain, None)) == ["meta_lr_drop", "meta_lr_drop_at"]
+    assert (step.meta_lr_drop_at, step.meta_lr_drop) == (200, 0.1)
 
 
 def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch):
