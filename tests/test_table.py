@@ -173,3 +173,24 @@ def test_eval_refuses_checkpoints_trained_under_another_definition(results_dir):
     checkpoint.write_config(root / "seed0", dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, flaw="noisy")))
     with pytest.raises(SystemExit, match=r"seed0: trained with another config .*fields data\.flaw\)"):
         table.eval_cell(TINY, "point_nav", row, [0], episodes=2, iterations=None)
+
+
+def test_shipped_cells_are_their_rows_current_definition():
+    """Each cell shipped under checkpoints/ trained under its table row's config now, and the table's
+    cell carries that config's fingerprint: a row redefined without retraining fails here."""
+    from experiments.table1 import TABLE1
+    from experiments.table2 import TABLE2
+
+    root = Path(__file__).resolve().parents[1]
+    checked = 0
+    for tab in (TABLE1, TABLE2):
+        cells = {(r["family"], r.get("key", r["method"])): r for r in json.loads((root / f"results/{tab.name}.json").read_text())["rows"]}
+        for cell_dir in sorted((root / "checkpoints" / tab.name).glob("*/*")):
+            family, key = cell_dir.parent.name, cell_dir.name
+            cfg = table.cell_config(tab, family, tab.row(key), None)
+            for seed_dir in sorted(cell_dir.glob("seed*")):
+                assert table.config_changes(checkpoint.read_config(seed_dir), cfg) == [], seed_dir
+            assert cells[(family, key)]["config"] == table.config_fingerprint(cfg), cell_dir
+            assert table.staleness(tab, cells[(family, key)]) is None
+            checked += 1
+    assert checked >= 11  # 2 Table 1 cells, 9 Table 2 cells (2026-12-22)
