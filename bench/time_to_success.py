@@ -1,7 +1,7 @@
 """Wall time until held-out success first reaches a target (0.95), compile and dataset included.
 
-    python -m bench.time_to_success --preset point_nav-biased [--method M] [--target 0.95] [--eval-every 10]
-                                    [--episodes 200] [--max-seconds 210] [--data-dir DIR]
+    python -m bench.time_to_success --preset point_nav-biased [--method M | --row KEY] [--target 0.95]
+                                    [--eval-every 10] [--episodes 200] [--max-seconds 210] [--data-dir DIR]
 
 Trains the preset as ``train.py`` does (the trainer's jitted step, sharded when there are
 several devices; no checkpoints) and every ``--eval-every`` iterations evaluates the current
@@ -13,7 +13,10 @@ output says which), every compile, the training and the evaluations; ``time_to_t
 is read when the first evaluation at or above the target finishes, and
 ``..._excluding_eval_s`` subtracts the time spent evaluating.  The run stops there, at the
 preset's iterations, or when ``--max-seconds`` have passed.  An unknown preset is reported and
-skipped (exit 0).  Writes ``bench/results/time_to_success_<preset>.json`` after every evaluation.
+skipped (exit 0).  ``--row KEY`` trains a table row's config instead of the preset's (the table
+whose preset it is: method, settings and theta source, e.g. ``--preset pick-gesture --row
+leaf-critic``, Table 2's pick row, which starts from seed 0 of the meta-imitation row's run under
+``results/runs``, so that run's training time is not in the figure).  Writes ``bench/results/time_to_success_<preset>.json`` after every evaluation.
 """
 
 from __future__ import annotations
@@ -102,10 +105,32 @@ def train_until(cfg, args, clock: Clock, results: Results) -> dict:
     return summary
 
 
+def row_config(preset: str, key: str, iterations: int | None):
+    """The config of row ``key`` of the table that trains ``preset`` (its seed-0 cell)."""
+    from experiments.table import cell_config
+    from experiments.table1 import TABLE1
+    from experiments.table2 import TABLE2
+    for table in (TABLE1, TABLE2):
+        family = {v: k for k, v in table.presets.items()}.get(preset)
+        if family is not None:
+            keys = [r.key for r in table.rows]
+            if key not in keys:
+                raise SystemExit(f"--row {key!r}: {table.name} has rows {', '.join(keys)}")
+            cfg = dataclasses.replace(cell_config(table, family, table.row(key), iterations), seed=0)
+            source = cfg.init_from.replace("{seed}", "0")
+            if source and not Path(source).is_dir():
+                raise SystemExit(f"--row {key!r} starts from {source}, which does not exist: train that row "
+                                 "first or copy its shipped checkpoints there")
+            return cfg
+    raise SystemExit(f"--row: no table trains preset {preset!r}")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--preset", default="point_nav-biased")
-    p.add_argument("--method", help="another method than the preset's (e.g. leaf-critic on door-gesture)")
+    how = p.add_mutually_exclusive_group()
+    how.add_argument("--method", help="another method than the preset's (e.g. leaf-critic on door-gesture)")
+    how.add_argument("--row", help="a table row's config (its key, e.g. leaf-critic on pick-gesture: Table 2's)")
     p.add_argument("--target", type=float, default=0.95, help="held-out success rate to reach")
     p.add_argument("--eval-every", type=int, default=10, help="iterations between held-out evaluations")
     p.add_argument("--episodes", type=int, default=200, help="held-out episodes per evaluation")
@@ -115,16 +140,18 @@ def main(argv=None):
     p.add_argument("--out", type=Path, help="JSON path (default bench/results/time_to_success_<preset>.json)")
     args = p.parse_args(argv)
     clock = Clock()
-    name = f"time_to_success_{args.preset}" + (f"_{args.method}" if args.method else "")
+    variant = f"row-{args.row}" if args.row else args.method
+    name = f"time_to_success_{args.preset}" + (f"_{variant}" if variant else "")
     if args.preset not in PRESETS:
         print(f"SKIPPED: preset {args.preset!r} does not exist (yet); known: {', '.join(PRESETS)}")
         print("wrote", Results(name, args.out, preset=args.preset, status="preset missing").write())
         return 0
     with tempfile.TemporaryDirectory() as tmp:
-        cfg = dataclasses.replace(get_preset(args.preset, args.iterations), data_dir=args.data_dir or tmp)
+        cfg = row_config(args.preset, args.row, args.iterations) if args.row else get_preset(args.preset, args.iterations)
+        cfg = dataclasses.replace(cfg, data_dir=args.data_dir or tmp)
         if args.method:
             cfg = dataclasses.replace(cfg, method=get_method(args.method).name)
-        results = Results(name, args.out, preset=args.preset, target=args.target, episodes=args.episodes,
+        results = Results(name, args.out, preset=args.preset, row=args.row, target=args.target, episodes=args.episodes,
                           eval_every=args.eval_every, config=dataclasses.asdict(cfg))
         print(f"device {device_name()} x {jax.device_count()}; {args.preset} ({cfg.method}, {cfg.iterations} "
               f"iterations at most, {args.max_seconds:.0f} s cap); held-out fold {cfg.heldout_fold}", flush=True)

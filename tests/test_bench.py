@@ -69,3 +69,22 @@ def test_time_to_success_evaluates_during_training(tmp_path, capsys, tiny_data_d
     assert all(0.0 <= r["heldout_success"] <= 1.0 for r in rows)
     assert all(a["wall_s"] < b["wall_s"] for a, b in zip(rows, rows[1:]))
     assert "time_to_target_s" not in json.dumps(payload)  # never reached, so never claimed
+
+
+def test_time_to_success_row_config_is_the_tables(tmp_path, monkeypatch):
+    """--row takes the row's settings and theta source from the table that trains the preset."""
+    import experiments.table as table
+    from experiments.table2 import DOOR_METRIC_STEP_DOWN
+    cfg = time_to_success.row_config("door-gesture", "leaf-metric+step200", 5)
+    assert (cfg.method, cfg.iterations, cfg.seed, cfg.init_from) == ("leaf-metric", 5, 0, "")
+    assert cfg.meta_lr_drop_at == DOOR_METRIC_STEP_DOWN["meta_lr_drop_at"] == 200
+    with pytest.raises(SystemExit, match="has rows"):
+        time_to_success.row_config("door-gesture", "no-such-row", 5)
+    with pytest.raises(SystemExit, match="no table trains"):
+        time_to_success.row_config("tiny", "leaf-critic", 5)
+    monkeypatch.setattr(table, "RESULTS", tmp_path)
+    with pytest.raises(SystemExit, match="does not exist"):  # pick's LeaF rows start from meta-imitation's run
+        time_to_success.row_config("pick-gesture", "leaf-critic", 5)
+    (tmp_path / "runs/table2/pick/meta-imitation/seed0").mkdir(parents=True)
+    cfg = time_to_success.row_config("pick-gesture", "leaf-critic", 5)
+    assert cfg.init_from == str(tmp_path / "runs/table2/pick/meta-imitation/seed{seed}") and cfg.init_from_loss
