@@ -16,7 +16,8 @@ preset's iterations, or when ``--max-seconds`` have passed.  An unknown preset i
 skipped (exit 0).  ``--row KEY`` trains a table row's config instead of the preset's (the table
 whose preset it is: method, settings and theta source, e.g. ``--preset pick-gesture --row
 leaf-critic``, Table 2's pick row, which starts from seed 0 of the meta-imitation row's run under
-``results/runs``, so that run's training time is not in the figure).  Writes ``bench/results/time_to_success_<preset>.json`` after every evaluation.
+``results/runs``, so that run's training time is not in the figure).  Writes
+``bench/results/time_to_success_<preset>[_<method> | _row-<key>].json`` after every evaluation.
 """
 
 from __future__ import annotations
