@@ -109,9 +109,8 @@ def train_until(cfg, args, clock: Clock, results: Results) -> dict:
 def row_config(preset: str, key: str, iterations: int | None):
     """The config of row ``key`` of the table that trains ``preset`` (its seed-0 cell)."""
     from experiments.table import cell_config
-    from experiments.table1 import TABLE1
-    from experiments.table2 import TABLE2
-    for table in (TABLE1, TABLE2):
+    from experiments.tables import TABLES
+    for table in TABLES:
         family = {v: k for k, v in table.presets.items()}.get(preset)
         if family is not None:
             keys = [r.key for r in table.rows]

@@ -178,12 +178,11 @@ def test_eval_refuses_checkpoints_trained_under_another_definition(results_dir):
 def test_shipped_cells_are_their_rows_current_definition():
     """Each cell shipped under checkpoints/ trained under its table row's config now, and the table's
     cell carries that config's fingerprint: a row redefined without retraining fails here."""
-    from experiments.table1 import TABLE1
-    from experiments.table2 import TABLE2
+    from experiments.tables import TABLES
 
     root = Path(__file__).resolve().parents[1]
     checked = 0
-    for tab in (TABLE1, TABLE2):
+    for tab in TABLES:
         cells = {(r["family"], r.get("key", r["method"])): r for r in json.loads((root / f"results/{tab.name}.json").read_text())["rows"]}
         for cell_dir in sorted((root / "checkpoints" / tab.name).glob("*/*")):
             family, key = cell_dir.parent.name, cell_dir.name
