@@ -192,4 +192,4 @@ def test_shipped_cells_are_their_rows_current_definition():
             assert cells[(family, key)]["config"] == table.config_fingerprint(cfg), cell_dir
             assert table.staleness(tab, cells[(family, key)]) is None
             checked += 1
-    assert checked >= 11  # 2 Table 1 cells, 9 Table 2 cells (2026-12-22)
+    assert checked >= 12  # 2 Table 1 cells, 10 Table 2 cells (2026-12-22)
