@@ -1,0 +1,20 @@
+# One lent-GPU call of times to success (bench/time_to_success.py), run with carry [".whl"] (and a
+# dataset packed by scripts/device_pack.sh, if it fits: then that run finds it instead of recording it):
+#   BUDGET=560 RUNS="pick-gesture,--row,leaf-critic,--eval-every,25 reacher-biased" bash scripts/device_tts.sh
+# Each run is a preset and its flags, commas for spaces; it is capped by what is left of BUDGET seconds
+# (less 40 s for its last evaluation and the JSON) and skipped with 90 s or less left.  Datasets go under
+# data/ (recorded there when missing; the JSON says which).  Pick's LeaF rows start from the shipped
+# meta-imitation run, copied under results/runs first.  Each JSON and its log come back under $OUT.
+set -o pipefail; END=$((SECONDS+${BUDGET:-560}))
+source scripts/device_env.sh || exit 1
+left() { echo $((END - SECONDS)); }
+mkdir -p results/runs/table2/pick
+[ -d results/runs/table2/pick/meta-imitation ] || cp -r checkpoints/table2/pick/meta-imitation results/runs/table2/pick/ || exit 1
+for run in ${RUNS:-pick-gesture,--row,leaf-critic,--eval-every,25 reacher-biased}; do
+  [ "$(left)" -gt 90 ] || { echo "skipped $run: $(left) s left" | tee -a $OUT/tts.log; continue; }
+  name=$(echo "$run" | tr -c 'A-Za-z0-9_.\n-' _)
+  timeout "$(left)" python -m bench.time_to_success --preset ${run//,/ } --data-dir data \
+      --max-seconds $(($(left) - 40)) --out "$OUT/tts_$name.json" 2>&1 | grep -v warp | tee -a $OUT/tts.log
+  echo "$run stopped at $SECONDS s; $(left) s left" | tee -a $OUT/tts.log
+done
+ls -la $OUT
