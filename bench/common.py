@@ -101,14 +101,22 @@ def demo_set(cfg, n_tasks: int):
     return demos.generate(make(cfg.data.family), dataclasses.replace(cfg.data, n_tasks=n_tasks))
 
 
+def start_state(learner, mesh=None):
+    """``train.py``'s starting state for ``learner.cfg`` as one seed, placed on ``mesh``: with
+    ``init_from``, theta (and with ``init_from_loss`` alpha and phi) from that run."""
+    from leafjax import sharding
+    from leafjax.trainer import initial_state, stack
+
+    return sharding.replicate(stack([initial_state(learner, learner.cfg)]), mesh)
+
+
 def time_train_step(learner, train_set, mesh=None, repeats: int = 5) -> dict:
     """The trainer's own jitted step (seed-vmapped, one seed, donated state; sharded over ``mesh``):
     ``compile_s`` (first call, compile included) and the median ``step_s`` of ``repeats`` more."""
-    from leafjax import sharding
-    from leafjax.trainer import fold_in_seeds, jit_train_step, stack
+    from leafjax.trainer import fold_in_seeds, jit_train_step
 
     step = jit_train_step(learner, train_set, mesh)
-    state = sharding.replicate(stack([learner.init_state(0)]), mesh)
+    state = start_state(learner, mesh)
     keys = [fold_in_seeds(state.key, i) for i in range(repeats + 1)]
     times = []
     for k in keys:

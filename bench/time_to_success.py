@@ -31,13 +31,13 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from bench.common import Results, device_name
+from bench.common import Results, device_name, start_state
 from leafjax import demos, evaluate, sharding
 from leafjax.demos import dataset_name
 from leafjax.meta import Learner
 from leafjax.methods import get_method
 from leafjax.presets import PRESETS, get_preset
-from leafjax.trainer import dataset_path, fold_in_seeds, initial_state, jit_train_step, stack, training_set
+from leafjax.trainer import dataset_path, fold_in_seeds, jit_train_step, training_set
 from tasks.registry import make
 
 
@@ -67,12 +67,6 @@ def heldout_success_fn(learner: Learner, heldout, episodes: int):
     return lambda params: float(fn(params, seed_key, key, heldout, ep).mean())
 
 
-def start_state(learner: Learner, cfg, mesh):
-    """The one-seed state the run starts from, as ``train.py``'s: with ``cfg.init_from``, theta (and
-    with ``init_from_loss`` alpha and phi) from that run."""
-    return sharding.replicate(stack([initial_state(learner, cfg)]), mesh)
-
-
 def train_until(cfg, args, clock: Clock, results: Results) -> dict:
     family = make(cfg.data.family)
     learner = Learner(cfg, family)
@@ -83,7 +77,7 @@ def train_until(cfg, args, clock: Clock, results: Results) -> dict:
     success = heldout_success_fn(learner, demos.load_fold(data["path"], cfg.heldout_fold, family), args.episodes)
     mesh = sharding.mesh_for(cfg)
     step = jit_train_step(learner, train_set, mesh)
-    state = start_state(learner, cfg, mesh)
+    state = start_state(learner, mesh)
     summary = {"dataset_generated": data["dataset_generated"], "dataset_s": data["dataset_s"], "reached": False,
                "stopped_by": "iterations", "first_step_s": None}
     it = -1

@@ -8,7 +8,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from bench.time_to_success import start_state
+from bench.common import start_state
 from leafjax import sharding
 from leafjax.cli import BadInput
 from leafjax.demos import Demos
@@ -28,7 +28,7 @@ def test_init_from_takes_theta_and_refuses_another_shape(tiny_cfg, tmp_path):
     for a, b in zip(jax.tree.leaves(state.params.theta), jax.tree.leaves(theta)):
         np.testing.assert_array_equal(a, b)
     # bench.time_to_success starts from the same state (it once started fresh, ignoring --init-from)
-    tts = start_state(Learner(cfg, make(cfg.data.family)), cfg, sharding.mesh_for(cfg))
+    tts = start_state(Learner(cfg, make(cfg.data.family)), sharding.mesh_for(cfg))
     for a, b in zip(jax.tree.leaves(tts.params), jax.tree.leaves(state.params)):
         np.testing.assert_array_equal(a[0], b)
     # --no-init-from-log-std: the mean's weights from the source, the log-std at this run's init_log_std
