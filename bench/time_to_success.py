@@ -64,7 +64,8 @@ def heldout_success_fn(learner: Learner, heldout, episodes: int):
     """``success(params) -> rate`` on the held-out fold, the same episodes every call."""
     fn = jax.jit(evaluate.episode_fn(learner, heldout.n_tasks, episodes, (learner.cfg.inner_steps,)))
     seed_key, key, ep = jax.random.PRNGKey(learner.cfg.seed), jax.random.PRNGKey(1), jnp.arange(episodes)
-    return lambda params: float(fn(params, seed_key, key, heldout, ep).mean())
+    # the rate from the count (190 / 200 == 0.95 exactly), not float32's mean (0.94999999 < 0.95)
+    return lambda params: evaluate.summarise(fn(params, seed_key, key, heldout, ep))["success_rate"]
 
 
 def train_until(cfg, args, clock: Clock, results: Results) -> dict:

@@ -4,11 +4,20 @@
 # Each run is a preset and its flags, commas for spaces; it is capped by what is left of BUDGET seconds
 # (less 40 s for its last evaluation and the JSON) and skipped with 90 s or less left.  Datasets go under
 # data/ (recorded there when missing; the JSON says which).  Pick's LeaF rows start from the shipped
-# meta-imitation run, copied under results/runs first.  Each JSON and its log come back under $OUT.
+# meta-imitation run, copied under results/runs first; with THETA=train, its seed 0 is trained in the
+# call instead (dataset recording and training timed in the log: pick's time to success end to end).
+# Each JSON and its log come back under $OUT.
 set -o pipefail; END=$((SECONDS+${BUDGET:-560}))
 source scripts/device_env.sh || exit 1
 left() { echo $((END - SECONDS)); }
 mkdir -p results/runs/table2/pick
+if [ "${THETA:-copy}" = train ]; then
+  t=$SECONDS
+  timeout "$(left)" python -m experiments.table2 --stage train --families pick --rows meta-imitation --seeds 0 \
+      --quiet 2>&1 | grep -v warp | tee -a $OUT/tts.log
+  echo "pick meta-imitation seed 0: dataset and training $((SECONDS - t)) s; $(left) s left" | tee -a $OUT/tts.log
+  cp results/runs/table2/pick/meta-imitation/seed0/metrics.csv $OUT/pick_meta-imitation_seed0_metrics.csv
+fi
 [ -d results/runs/table2/pick/meta-imitation ] || cp -r checkpoints/table2/pick/meta-imitation results/runs/table2/pick/ || exit 1
 for run in ${RUNS:-pick-gesture,--row,leaf-critic,--eval-every,25 reacher-biased}; do
   [ "$(left)" -gt 90 ] || { echo "skipped $run: $(left) s left" | tee -a $OUT/tts.log; continue; }

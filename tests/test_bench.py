@@ -5,7 +5,10 @@ The timed runs themselves need minutes of CPU even at the tiny preset, so they a
 """
 
 import json
+import types
+from typing import NamedTuple
 
+import jax.numpy as jnp
 import pytest
 
 from bench import multi_gpu, scaling, time_to_success
@@ -88,3 +91,15 @@ def test_time_to_success_row_config_is_the_tables(tmp_path, monkeypatch):
     (tmp_path / "runs/table2/pick/meta-imitation/seed0").mkdir(parents=True)
     cfg = time_to_success.row_config("pick-gesture", "leaf-critic", 5)
     assert cfg.init_from == str(tmp_path / "runs/table2/pick/meta-imitation/seed{seed}") and cfg.init_from_loss
+
+
+def test_time_to_success_counts_190_of_200_as_095(monkeypatch):
+    # float32's mean of 190 ones and 10 zeros is 0.94999999 < 0.95; the rate must come from the count
+    class Fold(NamedTuple):  # a pytree, as jit needs
+        n_tasks: int
+    flags = jnp.concatenate([jnp.ones(190), jnp.zeros(10)]).astype(jnp.float32)
+    assert float(flags.mean()) < 0.95
+    monkeypatch.setattr(time_to_success.evaluate, "episode_fn", lambda *a: lambda *b: flags)
+    learner = types.SimpleNamespace(cfg=types.SimpleNamespace(seed=0, inner_steps=4))
+    success = time_to_success.heldout_success_fn(learner, Fold(10), 200)
+    assert success(None) == 0.95 and success(None) >= 0.95
