@@ -66,8 +66,11 @@ class Table:
 
 
 def cell_config(table: Table, family: str, row: Row, iterations: int | None):
-    cfg = dataclasses.replace(get_preset(table.presets[family], iterations=iterations), method=row.method,
-                              **row.config.get(family, {}))
+    """A cell's config: its family's preset, the row's method and fields over it; ``iterations`` (a smoke
+    test's) over a row's own."""
+    cfg = dataclasses.replace(get_preset(table.presets[family]), method=row.method, **row.config.get(family, {}))
+    if iterations is not None:
+        cfg = dataclasses.replace(cfg, iterations=iterations)
     if family in row.init_from:  # seed s starts from seed s of that row's cell (trained first: rows go in order)
         source = cell_root(table, family, table.row(row.init_from[family])) / "seed{seed}"
         cfg = dataclasses.replace(cfg, init_from=str(source))

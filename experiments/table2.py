@@ -42,6 +42,14 @@ DOOR_METRIC_TARGET_KL = 0.2
 # lr 0.01.  As pick's rows and reacher's preset step down at a plateau.
 DOOR_METRIC_STEP_DOWN = {"meta_lr_drop_at": 200, "meta_lr_drop": 0.1}
 
+# Pick's meta-imitation cell, the theta source of pick's LeaF rows, trained 100 iterations (2026-12-15,
+# 864 s on the 2-core CPU: all it had time for, of the preset's 600) and every pick LeaF row started from
+# those; the row says so, so that training it again gives the same source.  Its meta lr is constant, so
+# those 100 are a 100-iteration run's.  Trained on, the source changes: an H100 run of the preset's 600
+# (2026-12-22) ended with |alpha| 18.3 (4.3 at 100), and leaf-critic from it trained at 0.02-0.04
+# success over 150 iterations where from the 100-iteration source it trained at 0.43-0.94 (README).
+PICK_META_IMITATION = {"iterations": 100}
+
 TABLE2 = Table(
     name="table2",
     title="Table 2: learning from gesture demonstrations (held-out fold)",
@@ -49,7 +57,7 @@ TABLE2 = Table(
     rows=[
         Row("learning from scratch (few-shot)", "bc-few", {"door": 0, "pick": 0}),
         Row("learning from scratch (many)", "bc-many", {"door": 0, "pick": 0}),
-        Row("meta-imitation", "meta-imitation", {"door": 14, "pick": 0}),
+        Row("meta-imitation", "meta-imitation", {"door": 14, "pick": 0}, config={"pick": PICK_META_IMITATION}),
         Row("LeaF, L2 loss", "leaf-l2", {"door": 0, "pick": 0}),
         Row("LeaF, learned metric", "leaf-metric", {"door": 100, "pick": 100}, init_from={"pick": "meta-imitation"},
             config={"pick": PICK_LEAF}),

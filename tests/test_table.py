@@ -123,6 +123,16 @@ def test_data_stage_records_the_cells_datasets_and_trains_nothing(tmp_path, monk
     assert not (tmp_path / "results").exists()  # nothing trained, no table
 
 
+def test_pick_meta_imitation_row_is_its_100_iterations_and_a_smoke_test_overrides_it():
+    """Pick's θ source trained 100 iterations (its LeaF rows started from those); door's the preset's 600."""
+    from experiments.table2 import TABLE2
+
+    row = TABLE2.row("meta-imitation")
+    assert table.cell_config(TABLE2, "pick", row, None).iterations == 100
+    assert table.cell_config(TABLE2, "door", row, None).iterations == 600
+    assert table.cell_config(TABLE2, "pick", row, 3).iterations == 3  # --iterations (smoke tests) over the row's
+
+
 def test_a_variant_row_has_its_own_key_run_dir_and_config():
     """Table 2's door leaf-metric with the KL early stop: a second leaf-metric row, apart from the first."""
     from experiments.table2 import DOOR_METRIC_TARGET_KL, TABLE2
