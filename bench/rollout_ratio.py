@@ -10,6 +10,7 @@ ratio ours / raw, and writes ``bench/results/rollout_ratio.json``.
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -74,6 +75,7 @@ def main():
     p.add_argument("--tasks", type=int, nargs="+", default=[20])
     p.add_argument("--envs", type=int, default=20)
     p.add_argument("--preset", default="point_nav-biased", help="policy size from this preset")
+    p.add_argument("--out", type=Path, help="JSON path (default bench/results/rollout_ratio.json)")
     args = p.parse_args()
     rows = [measure(f, t, args.envs, args.preset) for f in args.family for t in args.tasks]
     print(f"device {device_name()}")
@@ -81,7 +83,7 @@ def main():
     for r in rows:
         print(f"{r['family']:10} {r['batch']:7d} {r['raw_steps_per_s']:13.3g} {r['rollout_steps_per_s']:16.3g} "
               f"{r['ratio']:6.2f}")
-    print("wrote", write_json("rollout_ratio", {"rows": rows}))
+    print("wrote", write_json("rollout_ratio", {"rows": rows}, args.out))
 
 
 if __name__ == "__main__":
