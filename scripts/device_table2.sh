@@ -5,19 +5,15 @@
 # within what is left of BUDGET seconds, and its run dirs come back as $OUT/FAMILY_ROW.tgz (16 MiB a
 # file).  COPY="meta-imitation" first copies those rows' shipped checkpoints/ under results/runs (the
 # theta source of pick's LeaF rows; or a row to resume from its shipped state).
-set -o pipefail; END=$((SECONDS+${BUDGET:-560}))
-source scripts/device_env.sh || exit 1
-left() { echo $((END - SECONDS)); }
+source scripts/device_lib.sh
 FAMILY=${FAMILY:-door}
 mkdir -p results/runs/table2/$FAMILY
 for row in ${COPY:-}; do
   [ -d results/runs/table2/$FAMILY/$row ] || cp -r checkpoints/table2/$FAMILY/$row results/runs/table2/$FAMILY/ || exit 1
 done
 for row in $ROWS; do
-  [ "$(left)" -gt 60 ] || break
-  timeout "$(left)" python -m experiments.table2 --stage train --families $FAMILY --rows $row --quiet 2>&1 \
-    | grep -v warp | tee -a $OUT/${FAMILY}_rows.log
-  echo "$row stopped at $SECONDS s; $(left) s left" | tee -a $OUT/${FAMILY}_rows.log
+  capped ${FAMILY}_rows.log 60 $row python -m experiments.table2 --stage train --families $FAMILY --rows $row --quiet \
+    || break
   for d in results/runs/table2/$FAMILY/$row/seed*; do echo "$d $(tail -n 1 $d/metrics.csv | cut -d, -f1-2)"; done
   tar czf "$OUT/${FAMILY}_${row//+/_}.tgz" results/runs/table2/$FAMILY/$row
 done

@@ -7,23 +7,19 @@
 # meta-imitation run, copied under results/runs first; with THETA=train, its seed 0 is trained in the
 # call instead (dataset recording and training timed in the log: pick's time to success end to end).
 # Each JSON and its log come back under $OUT.
-set -o pipefail; END=$((SECONDS+${BUDGET:-560}))
-source scripts/device_env.sh || exit 1
-left() { echo $((END - SECONDS)); }
+source scripts/device_lib.sh
 mkdir -p results/runs/table2/pick
 if [ "${THETA:-copy}" = train ]; then
   t=$SECONDS
-  timeout "$(left)" python -m experiments.table2 --stage train --families pick --rows meta-imitation --seeds 0 \
-      --quiet 2>&1 | grep -v warp | tee -a $OUT/tts.log
+  capped tts.log 0 "pick meta-imitation seed 0" python -m experiments.table2 --stage train --families pick \
+      --rows meta-imitation --seeds 0 --quiet
   echo "pick meta-imitation seed 0: dataset and training $((SECONDS - t)) s; $(left) s left" | tee -a $OUT/tts.log
   cp results/runs/table2/pick/meta-imitation/seed0/metrics.csv $OUT/pick_meta-imitation_seed0_metrics.csv
 fi
 [ -d results/runs/table2/pick/meta-imitation ] || cp -r checkpoints/table2/pick/meta-imitation results/runs/table2/pick/ || exit 1
 for run in ${RUNS:-pick-gesture,--row,leaf-critic,--eval-every,25 reacher-biased}; do
-  [ "$(left)" -gt 90 ] || { echo "skipped $run: $(left) s left" | tee -a $OUT/tts.log; continue; }
   name=$(echo "$run" | tr -c 'A-Za-z0-9_.\n-' _)
-  timeout "$(left)" python -m bench.time_to_success --preset ${run//,/ } --data-dir data \
-      --max-seconds $(($(left) - 40)) --out "$OUT/tts_$name.json" 2>&1 | grep -v warp | tee -a $OUT/tts.log
-  echo "$run stopped at $SECONDS s; $(left) s left" | tee -a $OUT/tts.log
+  capped tts.log 90 "$run" python -m bench.time_to_success --preset ${run//,/ } --data-dir data \
+      --max-seconds $(($(left) - 40)) --out "$OUT/tts_$name.json"
 done
 ls -la $OUT
