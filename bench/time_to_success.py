@@ -7,11 +7,13 @@ Trains the preset as ``train.py`` does (the trainer's jitted step, sharded when 
 several devices; no checkpoints) and every ``--eval-every`` iterations evaluates the current
 parameters in-process on the held-out fold (``leafjax.evaluate``: adapt on each task's demos,
 roll the mean action out, ``--episodes`` episodes, the same episodes each time).  The clock
-starts when the script's work starts (imports excluded) and includes generating the dataset
-(into a fresh temporary folder unless ``--data-dir`` names one that already holds it: the
-output says which), every compile, the training and the evaluations; ``time_to_target_s``
-is read when the first evaluation at or above the target finishes, and
-``..._excluding_eval_s`` subtracts the time spent evaluating.  The run stops there, at the
+starts when the process starts (the interpreter's start-up and the imports included) and
+includes generating the dataset (into a fresh temporary folder unless ``--data-dir`` names one
+that already holds it: the output says which), every compile, the training and the
+evaluations; ``time_to_target_s`` is read when the first evaluation at or above the target
+finishes, and ``..._excluding_eval_s`` subtracts the time spent evaluating.  The evaluation
+compiles in a thread beside the train step's first call (one evaluation of the first
+parameters, its result dropped), so its compile is mostly hidden in that step's time.  The run stops there, at the
 preset's iterations, or when ``--max-seconds`` have passed.  An unknown preset is reported and
 skipped (exit 0).  ``--row KEY`` trains a table row's config instead of the preset's (the table
 whose preset it is: method, settings and theta source, e.g. ``--preset pick-gesture --row
@@ -23,7 +25,9 @@ leaf-critic``, Table 2's pick row, which starts from seed 0 of the meta-imitatio
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import dataclasses
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -41,11 +45,23 @@ from leafjax.trainer import dataset_path, fold_in_seeds, jit_train_step, trainin
 from tasks.registry import make
 
 
+def process_age_s(pid: int | str = "self") -> float:
+    """Seconds since process ``pid`` (this one) started, from Linux's ``/proc`` (0 where there is none),
+    so that the clock counts the interpreter's start and the imports too."""
+    try:
+        # the 22nd field of stat, the start in clock ticks after boot; the 2nd, (name), may hold spaces
+        start_ticks = int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[19])
+        uptime = float(Path("/proc/uptime").read_text().split()[0])
+        return max(0.0, uptime - start_ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
 class Clock:
-    """Seconds since the start, with the time spent evaluating kept apart."""
+    """Seconds since the process started, with the time spent evaluating kept apart."""
 
     def __init__(self):
-        self.start, self.eval_s = time.perf_counter(), 0.0
+        self.start, self.eval_s = time.perf_counter() - process_age_s(), 0.0
 
     @property
     def wall(self) -> float:
@@ -68,27 +84,41 @@ def heldout_success_fn(learner: Learner, heldout, episodes: int):
     return lambda params: evaluate.summarise(fn(params, seed_key, key, heldout, ep))["success_rate"]
 
 
+def in_background(fn, *args) -> concurrent.futures.Future:
+    """``fn(*args)`` in a thread of its own; its future."""
+    pool = concurrent.futures.ThreadPoolExecutor(1)
+    future = pool.submit(fn, *args)
+    pool.shutdown(wait=False)
+    return future
+
+
 def train_until(cfg, args, clock: Clock, results: Results) -> dict:
+    startup_s = clock.wall  # the interpreter's start, the imports and the arguments
     family = make(cfg.data.family)
     learner = Learner(cfg, family)
     data = prepare_data(cfg, family)
     print(f"dataset {'generated' if data['dataset_generated'] else 'found'} in {data['dataset_s']:.1f} s",
           flush=True)
+    ready = clock.wall
     train_set = training_set(learner, cfg)
     success = heldout_success_fn(learner, demos.load_fold(data["path"], cfg.heldout_fold, family), args.episodes)
     mesh = sharding.mesh_for(cfg)
     step = jit_train_step(learner, train_set, mesh)
     state = start_state(learner, mesh)
-    summary = {"dataset_generated": data["dataset_generated"], "dataset_s": data["dataset_s"], "reached": False,
-               "stopped_by": "iterations", "first_step_s": None}
+    # one evaluation of the first parameters, its result dropped, so that the evaluation compiles beside
+    # the train step's first call (the slices are copies: the step donates the state)
+    eval_compiled = in_background(success, jax.tree.map(lambda x: x[0], state.params))
+    summary = {"startup_s": startup_s, "dataset_generated": data["dataset_generated"], "dataset_s": data["dataset_s"],
+               "reached": False, "stopped_by": "iterations", "first_step_s": None}
     it = -1
     for it in range(cfg.iterations):
         state, metrics = step(state, fold_in_seeds(state.key, it))
         train_success = float(metrics["train_success"][0])
         if it == 0:
-            summary["first_step_s"] = clock.wall - data["dataset_s"]  # loading + compile + one step
+            summary["first_step_s"] = clock.wall - ready  # loading + compile + one step
         if (it + 1) % args.eval_every == 0 or it + 1 == cfg.iterations:
             t = time.perf_counter()
+            eval_compiled.result()
             rate = success(jax.tree.map(lambda x: x[0], state.params))
             clock.eval_s += time.perf_counter() - t
             row = {"iteration": it + 1, "wall_s": clock.wall, "wall_excluding_eval_s": clock.wall - clock.eval_s,
@@ -160,7 +190,8 @@ def main(argv=None):
     results.meta["summary"] = summary
     if summary["reached"]:
         print(f"held-out success >= {args.target} after {summary['iterations_to_target']} iterations: "
-              f"{summary['time_to_target_s']:.1f} s wall (dataset {'generation' if summary['dataset_generated'] else 'loading'} "
+              f"{summary['time_to_target_s']:.1f} s wall from the process's start (start-up and imports "
+              f"{summary['startup_s']:.1f} s, dataset {'generation' if summary['dataset_generated'] else 'loading'} "
               f"{summary['dataset_s']:.1f} s, compiles and evaluations included; "
               f"{summary['time_to_target_excluding_eval_s']:.1f} s without the evaluations)")
     else:

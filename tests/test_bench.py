@@ -5,6 +5,8 @@ The timed runs themselves need minutes of CPU even at the tiny preset, so they a
 """
 
 import json
+import subprocess
+import time
 import types
 from typing import NamedTuple
 
@@ -72,6 +74,19 @@ def test_time_to_success_evaluates_during_training(tmp_path, capsys, tiny_data_d
     assert all(0.0 <= r["heldout_success"] <= 1.0 for r in rows)
     assert all(a["wall_s"] < b["wall_s"] for a, b in zip(rows, rows[1:]))
     assert "time_to_target_s" not in json.dumps(payload)  # never reached, so never claimed
+    # the clock counts from the process's start: pytest's start-up and every test before this one
+    assert 0 < payload["summary"]["startup_s"] < rows[0]["wall_s"]
+
+
+def test_process_age_counts_from_the_process_start():
+    child = subprocess.Popen(["sleep", "30"])
+    try:
+        time.sleep(1.0)
+        assert 0.95 <= time_to_success.process_age_s(child.pid) <= 5.0
+    finally:
+        child.kill()
+        child.wait()
+    assert time_to_success.process_age_s(child.pid) == 0.0  # gone: no /proc entry
 
 
 def test_time_to_success_row_config_is_the_tables(tmp_path, monkeypatch):
