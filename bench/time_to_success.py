@@ -13,9 +13,9 @@ that already holds it: the output says which), every compile, the training and t
 evaluations; ``time_to_target_s`` is read when the first evaluation at or above the target
 finishes, and ``..._excluding_eval_s`` subtracts the time spent evaluating.  The evaluation
 compiles in a thread beside the train step's first call (one evaluation of the first
-parameters, its result dropped), so its compile is mostly hidden in that step's time.  The run stops there, at the
-preset's iterations, or when ``--max-seconds`` have passed.  An unknown preset is reported and
-skipped (exit 0).  ``--row KEY`` trains a table row's config instead of the preset's (the table
+parameters, its result dropped), so its compile is mostly hidden in that step's time.  The
+run stops at the target, at the preset's iterations, or when ``--max-seconds`` have passed.
+An unknown preset is reported and skipped (exit 0).  ``--row KEY`` trains a table row's config instead of the preset's (the table
 whose preset it is: method, settings and theta source, e.g. ``--preset pick-gesture --row
 leaf-critic``, Table 2's pick row, which starts from seed 0 of the meta-imitation row's run under
 ``results/runs``, so that run's training time is not in the figure).  Writes
