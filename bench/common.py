@@ -6,6 +6,7 @@ import argparse
 import dataclasses
 import datetime
 import json
+import os
 import statistics
 import time
 from pathlib import Path
@@ -41,8 +42,9 @@ def device_name() -> str:
 def write_json(name: str, payload: dict, path: Path | None = None) -> Path:
     out = path or RESULTS / f"{name}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
+    # the process's XLA_FLAGS (jax reads them as it starts): they change speed and, on a GPU, whether runs repeat bit for bit
     payload = {"device": device_name(), "n_devices": jax.device_count(), "date": datetime.date.today().isoformat(),
-               "jax": jax.__version__, **payload}
+               "jax": jax.__version__, "xla_flags": os.environ.get("XLA_FLAGS", ""), **payload}
     out.write_text(json.dumps(payload, indent=2) + "\n")
     return out
 

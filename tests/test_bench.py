@@ -42,7 +42,8 @@ def test_scaling_efficiency(mode, step_ms, tasks, efficiency):
     assert multi_gpu.batch_for(mode, 2, 16, 32) == tasks[1]
 
 
-def test_results_are_written_after_every_row(tmp_path, capsys):
+def test_results_are_written_after_every_row(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("XLA_FLAGS", "--xla_gpu_deterministic_ops=true")  # recorded as the process has it
     out = tmp_path / "r.json"
     results = Results("x", out, preset="tiny")
     results.add({"a": 1.0})
@@ -50,6 +51,7 @@ def test_results_are_written_after_every_row(tmp_path, capsys):
     results.write()
     payload = json.loads(out.read_text())
     assert payload["complete"] and payload["rows"] == [{"a": 1.0}] and payload["preset"] == "tiny"
+    assert payload["xla_flags"] == "--xla_gpu_deterministic_ops=true"
     print_table([{"a": 1.0}, {}], [("a", "a", ".1f")])
     assert capsys.readouterr().out.split() == ["a", "1.0", "-"]
 
