@@ -24,8 +24,11 @@ for tag in ["plain1", "plain2", "det1", "det2"]:
     except (OSError, ValueError) as e:
         print(tag, "missing:", e)
         continue
-    s = runs[tag]["summary"]
-    print(tag, "reached", s["reached"], "its", s["iterations_to_target"], "time", s["time_to_target_s"], "startup", s["startup_s"])
+    s, r = runs[tag]["summary"], runs[tag]["rows"]
+    # the steady iteration: wall time between the first and the last evaluation, evaluations included
+    steady_ms = 1e3 * (r[-1]["wall_s"] - r[0]["wall_s"]) / max(1, r[-1]["iteration"] - r[0]["iteration"])
+    print(tag, "reached", s["reached"], "its", s["iterations_to_target"], "time", s["time_to_target_s"],
+          "startup", s["startup_s"], "first step", s["first_step_s"], f"steady {steady_ms:.0f} ms/it")
 rows = {t: [(r["iteration"], r["train_success"], r["heldout_success"]) for r in d["rows"]] for t, d in runs.items()}
 for a, b in [("plain1", "plain2"), ("det1", "det2"), ("plain1", "det1")]:
     if a in rows and b in rows:
