@@ -1,0 +1,20 @@
+# One lent-GPU call of whole experiment commands (`python -m experiments.NAME ...`), run with carry [".whl"]:
+#   BUDGET=580 RUNS="table1,--families,reacher,--rows,leaf-metric fig4_bias" bash scripts/device_experiments.sh
+# Each run is an experiment and its flags, commas for spaces, capped by what is left of BUDGET seconds and
+# skipped with 60 s or less left; its log says when it started and stopped (the command's wall time on the
+# card).  The first run of each table or figure starts from an empty results/NAME.json on the machine, so
+# what comes back holds only the cells measured there: results/NAME.{md,json,png,csv} and the run dirs
+# (results/runs/NAME.tgz; a later call on a warm machine resumes them).  Datasets are recorded in the call.
+source scripts/device_lib.sh
+fresh=" "
+for run in ${RUNS:?RUNS names the experiments}; do
+  name=${run%%,*}; out=${name%%_*}  # fig4_bias writes results/fig4.*
+  case "$fresh" in *" $out "*) ;; *) rm -f results/$out.json results/$out.md results/$out.csv; fresh="$fresh$out ";; esac
+  capped experiments.log 60 "$run" python -m experiments.${run//,/ } --quiet || break
+done
+for out in $fresh; do
+  cp results/$out.* "$OUT/" 2>/dev/null
+  [ -d results/runs/$out ] && tar czf "$OUT/runs_$out.tgz" results/runs/$out
+done
+[ -d results/runs/point_nav-perfect ] && tar czf "$OUT/runs_point_nav-perfect.tgz" results/runs/point_nav-perfect
+ls -la $OUT
