@@ -120,10 +120,11 @@ def fmt_rate(agg: dict) -> str:
     return f"{100 * agg['mean']:.1f} [{100 * lo:.1f}, {100 * hi:.1f}] (seeds [{100 * slo:.1f}, {100 * shi:.1f}])"
 
 
-def write(name: str, payload: dict, markdown: str, quiet: bool = False) -> None:
-    RESULTS.mkdir(exist_ok=True)
-    (RESULTS / f"{name}.json").write_text(json.dumps(payload, indent=2))
-    (RESULTS / f"{name}.md").write_text(markdown)
+def write(name: str, payload: dict, markdown: str, quiet: bool = False, root: Path | None = None) -> None:
+    root = RESULTS if root is None else root
+    root.mkdir(parents=True, exist_ok=True)
+    (root / f"{name}.json").write_text(json.dumps(payload, indent=2))
+    (root / f"{name}.md").write_text(markdown)
     if not quiet:
         print(markdown)
 

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+from pathlib import Path
 
 from experiments.common import RESULTS, aggregate, device, evaluate_seeds, train_method, with_method, write
 from leafjax import progress
@@ -49,7 +50,8 @@ def run_sweep(name: str, preset: str, points: list[tuple[float, DataConfig]], xl
     return payload
 
 
-def plot(name: str, rows: list[dict], xlabel: str, title: str) -> None:
+def plot(name: str, rows: list[dict], xlabel: str, title: str, root: Path | None = None) -> None:
+    root = RESULTS if root is None else root
     import matplotlib
 
     matplotlib.use("Agg")
@@ -67,7 +69,7 @@ def plot(name: str, rows: list[dict], xlabel: str, title: str) -> None:
     ax.set_title(title, fontsize=9)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(RESULTS / f"{name}.png", dpi=120)
+    fig.savefig(root / f"{name}.png", dpi=120)
 
 
 def data_points(preset: str, **sweep) -> list[tuple[float, DataConfig]]:

@@ -201,7 +201,8 @@ def trained_iterations(row: dict) -> str:
     return "/".join(map(str, ("-".join(map(str, done)) if len(done) > 1 else done[0], row["iterations"])))
 
 
-def write_table(table: Table, payload: dict) -> None:
+def write_table(table: Table, payload: dict, root: Path | None = None) -> None:
+    root = RESULTS if root is None else root
     lines = [
         f"# {table.title}",
         "",
@@ -226,8 +227,8 @@ def write_table(table: Table, payload: dict) -> None:
         lines += ["", "Rows marked [n] may not stand for the table's row now:"]
         lines += [f"[{n}] {reason}." for reason, n in notes.items()]
     ordered = {**payload, "rows": cells}  # the JSON in the table's order too, whichever rows were rerun
-    write(table.name, ordered, "\n".join(lines) + "\n", quiet=True)
-    table_bars(ordered, RESULTS / f"{table.name}.png", table.title)
+    write(table.name, ordered, "\n".join(lines) + "\n", quiet=True, root=root)
+    table_bars(ordered, root / f"{table.name}.png", table.title)
 
 
 def main(table: Table, doc: str) -> None:

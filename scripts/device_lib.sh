@@ -1,4 +1,4 @@
-# Sourced by the one-call device scripts (device_table2.sh, device_tts.sh, device_bench.sh, device_determinism.sh): the clock of
+# Sourced by the one-call device scripts (device_experiments.sh, device_table2.sh, device_tts.sh, device_bench.sh, device_determinism.sh): the clock of
 # BUDGET seconds, the GPU image's wheels (scripts/device_env.sh, where there is a GPU) and `capped`.
 set -o pipefail; END=$((SECONDS+${BUDGET:-560}))
 if command -v nvidia-smi >/dev/null; then source scripts/device_env.sh || exit 1; fi

@@ -1,0 +1,57 @@
+"""Pooling an experiment's replicates (experiments/pool.py), against hand-computed figures."""
+
+import json
+
+import numpy as np
+import pytest
+
+from experiments import pool
+from experiments.common import t_interval
+from leafjax.evaluate import wilson_interval
+
+
+def cell(per_seed, family="reacher", key="leaf-metric", config="abc", episodes=200, device="cpu:cpu"):
+    return {"family": family, "key": key, "method": key, "row": "LeaF", "paper": 90, "config": config,
+            "device": device, "train_wall_s": 1.0, "per_seed": per_seed, "episodes_per_seed": episodes,
+            "mean": float(np.mean(per_seed)),
+            "seed_ci95": [0.0, 1.0], "pooled_ci95": [0.0, 1.0]}
+
+
+def test_pooled_cell_hand_values():
+    # 182 + 175 + 179 and 178 + 162 + 177 of 200 each: 1053 of 1200
+    out = pool.pool_cells([cell([0.91, 0.875, 0.895]), cell([0.89, 0.81, 0.885])])
+    assert out["seeds"] == 6 and out["mean"] == pytest.approx(1053 / 1200)
+    np.testing.assert_allclose(out["pooled_ci95"], np.round(wilson_interval(1053, 1200), 4))
+    np.testing.assert_allclose(out["seed_ci95"], np.round(t_interval([0.91, 0.875, 0.895, 0.89, 0.81, 0.885]), 4))
+
+
+def test_pool_refuses_other_configs_and_shared_seeds():
+    with pytest.raises(ValueError, match="different configs"):
+        pool.pool_cells([cell([0.5]), cell([0.5], config="other")])
+    with pytest.raises(ValueError, match="share seeds"):
+        pool.pool([{"seeds": [0, 1], "rows": []}, {"seeds": [1, 2], "rows": []}])
+
+
+def test_pool_leaves_cells_one_replicate_lacks_unpooled():
+    a = {"seeds": [0], "rows": [cell([1.0]), cell([0.25], key="bc-few")]}
+    b = {"seeds": [1], "rows": [cell([0.5])]}
+    rows = {tuple(r["cell"]): r for r in pool.pool([a, b])["rows"]}
+    assert rows[("reacher", "leaf-metric")]["pooled"]["mean"] == 0.75
+    assert rows[("reacher", "bc-few")]["pooled"] is None and rows[("reacher", "bc-few")]["replicates"][1] is None
+    text = pool.markdown("t", pool.pool([a, b]), [a, b])
+    assert "| reacher bc-few | 90 | 25.0" in text and text.rstrip().endswith("| - | - |")
+
+
+def test_merge_joins_pieces_later_ones_replace(tmp_path):
+    first = {"title": "t", "seeds": [3], "episodes_per_seed": 200, "rows": [cell([0.1]), cell([0.0], key="bc-few")]}
+    second = {**first, "rows": [cell([0.9])]}
+    paths = []
+    for i, payload in enumerate((first, second)):
+        paths.append(tmp_path / f"piece{i}.json")
+        paths[-1].write_text(json.dumps(payload))
+    out = pool.merge("table1", tmp_path / "gpu", paths)
+    assert {(c["key"], c["per_seed"][0]) for c in out["rows"]} == {("leaf-metric", 0.9), ("bc-few", 0.0)}
+    assert (tmp_path / "gpu" / "table1.md").exists() and (tmp_path / "gpu" / "table1.png").exists()
+    (tmp_path / "odd.json").write_text(json.dumps({**first, "seeds": [4]}))
+    with pytest.raises(SystemExit, match="other seeds"):
+        pool.merge("table1", tmp_path / "gpu", [paths[0], tmp_path / "odd.json"])
