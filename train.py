@@ -24,13 +24,14 @@ def check_bookkeeping(cfg) -> None:
 def main(argv: list[str]) -> int:
     from leafjax import checkpoint, progress
     from leafjax.presets import changed_fields
-    from leafjax.trainer import train
+    from leafjax.trainer import train, train_folds
 
     args, cfg = parse_with_preset(argv, "train.py", _args)
     progress.set_quiet(args.quiet)
     if not args.run_dir:
         raise BadInput("--run-dir DIR is required")
     check_bookkeeping(cfg)
+    train_folds(cfg)  # a bad --validation-fold fails here, before any dataset is recorded
     if checkpoint.config_path(args.run_dir).exists():
         saved = checkpoint.read_config(args.run_dir)
         diff = [f for f in changed_fields(saved, cfg) if f != "iterations"]

@@ -49,6 +49,9 @@ class Config:
     """meta-iterations (each: adapt, roll out, n_meta updates)"""
     heldout_fold: int = 4
     """the fold never used for training; eval.py's default fold"""
+    validation_fold: int | None = None
+    """a second fold kept out of training, to choose settings on (`eval.py RUN --fold K`) without
+    looking at the held-out fold; none by default (training on the other four)"""
 
     # policy
     policy: str = "mlp"

@@ -209,6 +209,7 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
                 "flaw": meta["flaw"],
                 "fold": fold,
                 "heldout": fold == cfg.heldout_fold,
+                "validation": fold == cfg.validation_fold,
                 "demos": str(path),
                 "tasks": demo_set.n_tasks,
                 "inner_steps": k,

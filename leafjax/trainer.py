@@ -27,7 +27,12 @@ from tasks.registry import make
 
 
 def train_folds(cfg: Config) -> list[int]:
-    return [k for k in range(N_FOLDS) if k != cfg.heldout_fold]
+    """The folds a run meta-trains on: all but the held-out one and the validation one, if any."""
+    if cfg.validation_fold is not None and (cfg.validation_fold == cfg.heldout_fold
+                                            or not 0 <= cfg.validation_fold < N_FOLDS):
+        raise BadInput(f"--validation-fold {cfg.validation_fold}: must be a fold 0..{N_FOLDS - 1} "
+                       f"other than the held-out {cfg.heldout_fold}")
+    return [k for k in range(N_FOLDS) if k not in (cfg.heldout_fold, cfg.validation_fold)]
 
 
 def dataset_path(cfg: Config, family) -> Path:

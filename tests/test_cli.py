@@ -41,6 +41,7 @@ def test_eval_prints_the_json_contract(tiny_run, capsys):
     for key in ("task", "method", "flaw", "fold", "episodes", "success_rate", "ci95"):
         assert key in out
     assert out["episodes"] == 12 and out["fold"] == 4 and out["heldout"] and out["inner_steps"] == 4
+    assert out["validation"] is False  # the run kept no validation fold
     assert 0.0 <= out["ci95"][0] <= out["success_rate"] <= out["ci95"][1] <= 1.0
     # two counts: a line each, from one program (the same shapes as below, so one compile serves both)
     code, stdout, err = run_in_process(eval_cli.main, [tiny_run, "--episodes", "12", "--inner-steps", "4", "0",
@@ -123,6 +124,7 @@ MAINS = {"train.py": train_cli.main, "eval.py": eval_cli.main, "-m leafjax.prese
         (["train.py", "--preset", "nope", "--run-dir", "x"], "valid: "),
         (["train.py", "--preset", "tiny", "--method", "nope", "--run-dir", "x"], "valid: "),
         (["train.py", "--preset", "tiny"], "--run-dir"),
+        (["train.py", "--preset", "tiny", "--validation-fold", "4", "--run-dir", "x"], "--validation-fold"),
         (["eval.py", "/nonexistent/run"], "config.json"),
     ],
 )

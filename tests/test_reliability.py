@@ -31,6 +31,7 @@ from compile_log import CompileLog
 import eval as eval_cli
 import train as train_cli
 from leafjax import checkpoint, demos, health, trainer
+from leafjax.cli import BadInput
 from leafjax.config import Config, DataConfig
 from leafjax.meta import Learner
 from leafjax.methods import METHODS
@@ -459,6 +460,13 @@ def test_no_task_in_both_training_and_heldout_folds(family_name, flaw, tmp_path,
         training = demos.concat([folds[k] for k in train_folds(dataclasses.replace(cfg, heldout_fold=heldout))])
         shared = task_rows(training) & task_rows(folds[heldout])
         assert not shared, f"{len(shared)} task(s) of held-out fold {heldout} are also in training folds"
+    # a validation fold is kept out of training too, and may not be the held-out one
+    held_out_both = dataclasses.replace(cfg, validation_fold=0)
+    assert train_folds(held_out_both) == [1, 2, 3]
+    assert not task_rows(demos.concat([folds[k] for k in train_folds(held_out_both)])) & task_rows(folds[0])
+    for bad in (4, 5, -1):
+        with pytest.raises(BadInput, match="--validation-fold"):
+            train_folds(dataclasses.replace(cfg, validation_fold=bad))
 
 
 # ---- 7. determinism --------------------------------------------------------------------------

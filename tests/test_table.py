@@ -1,6 +1,7 @@
 """The paper-table runner (experiments/table.py): train on one machine, evaluate on another."""
 
 import dataclasses
+import hashlib
 import json
 import sys
 from pathlib import Path
@@ -10,6 +11,7 @@ import pytest
 from experiments import common, ship, table
 from experiments.table import Row, Table
 from leafjax import checkpoint
+from leafjax.config import to_dict
 from leafjax.evaluate import evaluate_runs
 
 TINY = Table(
@@ -154,6 +156,10 @@ def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch)
     cell = {"family": "point_nav", "key": "leaf-l2", "method": "leaf-l2", "config": table.config_fingerprint(cfg)}
     assert table.staleness(TINY, cell) is None
     assert table.config_fingerprint(dataclasses.replace(cfg, seed=3)) == cell["config"]  # seeds share a definition
+    # a field added later leaves the hash as it was at its neutral value, and changes it otherwise
+    before = {k: v for k, v in to_dict(dataclasses.replace(cfg, seed=0)).items() if k != "validation_fold"}
+    assert cell["config"] == hashlib.sha256(json.dumps(before, indent=2, sort_keys=True).encode()).hexdigest()[:12]
+    assert table.config_fingerprint(dataclasses.replace(cfg, validation_fold=0)) != cell["config"]
     assert "changed" in table.staleness(TINY, cell, iterations=7)  # the cell's config now has 7 iterations
     changed = Table(TINY.name, TINY.title, TINY.presets, [Row("LeaF, L2 loss", "leaf-l2", {"point_nav": 100},
                                                               config={"point_nav": {"inner_lr": 0.5}})])
