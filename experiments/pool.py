@@ -22,6 +22,9 @@ from experiments.common import aggregate, fmt_rate, write
 from experiments.table import write_table
 from experiments.table1 import TABLE1
 from experiments.table2 import TABLE2
+from leafjax.cli import BadInput, run_main
+
+TABLES = {"table1": TABLE1, "table2": TABLE2}
 
 
 def cell_key(cell: dict) -> tuple:
@@ -41,7 +44,7 @@ def pool_cells(cells: list[dict]) -> dict:
     """One figure over all the cells' seeds; refuses cells that were measured under different configs."""
     configs = {c.get("config") for c in cells}
     if len(configs) > 1:
-        raise ValueError(f"cell {cell_key(cells[0])}: replicates under different configs {sorted(map(str, configs))}")
+        raise BadInput(f"cell {cell_key(cells[0])}: replicates under different configs {sorted(map(str, configs))}")
     return aggregate([r for c in cells for r in seed_results(c)])
 
 
@@ -50,7 +53,7 @@ def pool(payloads: list[dict]) -> dict:
     seen: set = set()
     for p in payloads:
         if seen & set(p["seeds"]):
-            raise ValueError(f"replicates share seeds {sorted(seen & set(p['seeds']))}: they are not independent")
+            raise BadInput(f"replicates share seeds {sorted(seen & set(p['seeds']))}: they are not independent")
         seen |= set(p["seeds"])
     by_key = [{cell_key(c): c for c in p["rows"]} for p in payloads]
     keys = list(dict.fromkeys(k for cells in by_key for k in cells))
@@ -86,29 +89,33 @@ def markdown(name: str, pooled: dict, payloads: list[dict]) -> str:
 def merge(name: str, out: Path, paths: list[Path]) -> dict:
     """One replicate's pieces (same seeds and episodes) joined into ``out/NAME.*``."""
     pieces = [json.loads(p.read_text()) for p in paths]
+    if name not in TABLES:
+        raise BadInput(f"--merge {name}: joins the tables' pieces ({', '.join(TABLES)})")
     if len({(tuple(p["seeds"]), p["episodes_per_seed"]) for p in pieces}) > 1:
-        raise SystemExit(f"{name}: pieces with other seeds or episodes cannot join one replicate")
+        raise BadInput(f"{name}: pieces with other seeds or episodes cannot join one replicate")
     cells = {cell_key(c): c for p in pieces for c in p["rows"]}
     payload = {**pieces[0], "rows": list(cells.values())}
-    write_table({"table1": TABLE1, "table2": TABLE2}[name], payload, out)
+    write_table(TABLES[name], payload, out)
     return payload
 
 
-def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def main(argv: list[str]) -> int:
+    p = argparse.ArgumentParser(prog="python -m experiments.pool", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("name", help="the experiment's results name: table1, table2, fig4, fig5")
     p.add_argument("dirs", nargs="+", type=Path, help="folders holding NAME.json (with --merge: OUT, then the pieces)")
     p.add_argument("--merge", action="store_true", help="join one replicate's pieces into OUT/NAME.*")
-    args = p.parse_args()
+    args = p.parse_args(argv)
     if args.merge:
         out, *paths = args.dirs
         merge(args.name, out, paths)
         print(f"wrote {out / args.name}.md")
-        return
+        return 0
     payloads = [json.loads((d / f"{args.name}.json").read_text()) for d in args.dirs]
     pooled = pool(payloads)
     write(f"{args.name}_pooled", pooled, markdown(args.name, pooled, payloads))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    run_main(main)

@@ -7,6 +7,7 @@ import pytest
 
 from experiments import pool
 from experiments.common import t_interval
+from leafjax.cli import BadInput
 from leafjax.evaluate import wilson_interval
 
 
@@ -26,9 +27,9 @@ def test_pooled_cell_hand_values():
 
 
 def test_pool_refuses_other_configs_and_shared_seeds():
-    with pytest.raises(ValueError, match="different configs"):
+    with pytest.raises(BadInput, match="different configs"):
         pool.pool_cells([cell([0.5]), cell([0.5], config="other")])
-    with pytest.raises(ValueError, match="share seeds"):
+    with pytest.raises(BadInput, match="share seeds"):
         pool.pool([{"seeds": [0, 1], "rows": []}, {"seeds": [1, 2], "rows": []}])
 
 
@@ -53,5 +54,14 @@ def test_merge_joins_pieces_later_ones_replace(tmp_path):
     assert {(c["key"], c["per_seed"][0]) for c in out["rows"]} == {("leaf-metric", 0.9), ("bc-few", 0.0)}
     assert (tmp_path / "gpu" / "table1.md").exists() and (tmp_path / "gpu" / "table1.png").exists()
     (tmp_path / "odd.json").write_text(json.dumps({**first, "seeds": [4]}))
-    with pytest.raises(SystemExit, match="other seeds"):
+    with pytest.raises(BadInput, match="other seeds"):
         pool.merge("table1", tmp_path / "gpu", [paths[0], tmp_path / "odd.json"])
+
+
+def test_the_command_says_what_is_wrong_in_one_line(tmp_path, capsys):
+    for d, seeds in (("a", [0]), ("b", [0])):
+        (tmp_path / d).mkdir()
+        (tmp_path / d / "t1.json").write_text(json.dumps({"seeds": seeds, "rows": [cell([0.5])]}))
+    with pytest.raises(SystemExit) as stop:
+        pool.run_main(pool.main, ["t1", str(tmp_path / "a"), str(tmp_path / "b")])
+    assert stop.value.code == 2 and capsys.readouterr().err.strip().startswith("error: replicates share seeds")
