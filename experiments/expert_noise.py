@@ -4,7 +4,9 @@
 
 Each episode samples a task, runs the expert with ``noise * N(0, 1)`` added to every action
 component (``leafjax.demos.noisy_action``, as the noisy demos are made; clipped to [-1, 1]), and
-records whether it ends in success, whether it succeeds at any step, and its return.  One compile
+records whether it ends in success, whether it succeeds at any step, the first step at which it
+does (``horizon + 1`` if never: how soon the expert's demos reach the goal, which is what
+truncating them from the end takes away, Fig. 5) and its return.  One compile
 serves every level.  A policy trained with PPO explores with such noise (its
 Gaussian's std: ``exp(init_log_std)`` at the start), so a noise level at which even the expert
 fails is one at which rollouts show the reward nothing of the task's last stage.  Writes
@@ -19,6 +21,7 @@ import time
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from experiments.common import RESULTS, write
 from leafjax.demos import noisy_action
@@ -28,15 +31,16 @@ from tasks.registry import FAMILIES, make
 
 @functools.lru_cache
 def episodes_fn(family):
-    """``(keys [E], tasks [E], noise) -> (final success [E], success at any step [E], return [E])``,
-    jitted once per family: ``noise`` is traced, so every level reuses the compile."""
+    """``(keys [E], tasks [E], noise) -> (final success [E], success at any step [E], first step in success
+    [E], return [E])``, jitted once per family: ``noise`` is traced, so every level reuses the compile."""
 
     def episode(key, task, noise):
         def policy(state, k):
             return noisy_action(family.expert(state, task, jnp.zeros((family.goal_dim,))), k, noise)
 
         r = rollout_policy(family, task, key, policy)
-        return r.final_success, r.success.any(), r.reward.sum()
+        first = jnp.where(r.success.any(), jnp.argmax(r.success) + 1, family.horizon + 1)
+        return r.final_success, r.success.any(), first, r.reward.sum()
 
     return jax.jit(jax.vmap(episode, in_axes=(0, 0, None)))
 
@@ -45,9 +49,11 @@ def noisy_expert_episodes(family, noise: float, episodes: int, seed: int) -> dic
     """Success at the end, success at any step and the mean return of ``episodes`` noisy-expert episodes."""
     key_tasks, key_episodes = jax.random.split(jax.random.PRNGKey(seed))
     tasks = jax.vmap(family.sample_task)(jax.random.split(key_tasks, episodes))
-    final, ever, ret = episodes_fn(family)(jax.random.split(key_episodes, episodes), tasks, jnp.float32(noise))
+    final, ever, first, ret = episodes_fn(family)(jax.random.split(key_episodes, episodes), tasks, jnp.float32(noise))
+    p10, median, p90 = np.percentile(np.asarray(first), [10, 50, 90])
     return {"noise": noise, "episodes": episodes, "final_success": float(final.mean()),
-            "ever_success": float(ever.mean()), "mean_return": float(ret.mean())}
+            "ever_success": float(ever.mean()), "first_success_step": {"p10": p10, "median": median, "p90": p90},
+            "mean_return": float(ret.mean())}
 
 
 def main(argv=None) -> None:
@@ -63,12 +69,15 @@ def main(argv=None) -> None:
     rows, lines = [], [
         f"{args.family}: the expert + noise x N(0, 1) on each action component, {args.episodes} episodes each "
         f"(seed {args.seed}, {jax.devices()[0].platform})", "",
-        "| noise | final success | success at any step | mean return | s |", "|---|---|---|---|---|"]
+        "| noise | final success | success at any step | first step in success, median [p10, p90] | mean return | s |",
+        "|---|---|---|---|---|---|"]
     for noise in args.noise:
         t = time.perf_counter()
         row = noisy_expert_episodes(family, noise, args.episodes, args.seed)
         rows.append(row)
+        first = row["first_success_step"]
         lines.append(f"| {noise:g} | {row['final_success']:.3f} | {row['ever_success']:.3f} "
+                     f"| {first['median']:g} [{first['p10']:g}, {first['p90']:g}] "
                      f"| {row['mean_return']:.1f} | {time.perf_counter() - t:.0f} |")
         print(lines[-1], flush=True)
     write(f"expert_noise_{args.family}", {"family": args.family, "seed": args.seed, "rows": rows},

@@ -8,8 +8,9 @@ where every replicate measured it, under the same config (a table cell's fingerp
 seeds must not overlap.
 
 ``python -m experiments.pool --merge NAME OUT JSON [JSON ...]`` first joins the cells of one replicate
-that came back in pieces (several accelerator calls, the same seeds) into ``OUT/NAME.json`` / ``.md`` /
-``.png``; a later piece's cell replaces an earlier one's.
+that came back in pieces (several accelerator calls, or a sweep's points added later; the same seeds)
+into ``OUT/NAME.json`` / ``.md`` / ``.png`` (a sweep's ``.csv`` too); a later piece's cell replaces an
+earlier one's.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import json
 from pathlib import Path
 
 from experiments.common import aggregate, fmt_rate, write
+from experiments.sweep import write_sweep
 from experiments.table import write_table
 from experiments.table1 import TABLE1
 from experiments.table2 import TABLE2
@@ -89,13 +91,19 @@ def markdown(name: str, pooled: dict, payloads: list[dict]) -> str:
 def merge(name: str, out: Path, paths: list[Path]) -> dict:
     """One replicate's pieces (same seeds and episodes) joined into ``out/NAME.*``."""
     pieces = [json.loads(p.read_text()) for p in paths]
-    if name not in TABLES:
-        raise BadInput(f"--merge {name}: joins the tables' pieces ({', '.join(TABLES)})")
     if len({(tuple(p["seeds"]), p["episodes_per_seed"]) for p in pieces}) > 1:
         raise BadInput(f"{name}: pieces with other seeds or episodes cannot join one replicate")
     cells = {cell_key(c): c for p in pieces for c in p["rows"]}
-    payload = {**pieces[0], "rows": list(cells.values())}
-    write_table(TABLES[name], payload, out)
+    if name in TABLES:
+        payload = {**pieces[0], "rows": list(cells.values())}
+        write_table(TABLES[name], payload, out)
+        return payload
+    if any("xlabel" not in p for p in pieces):
+        raise BadInput(f"--merge {name}: neither a table ({', '.join(TABLES)}) nor a sweep (a JSON with 'xlabel')")
+    rows = list(cells.values())  # in the pieces' order: the points of the first, then those a later one adds
+    devices = list(dict.fromkeys(p["device"] for p in pieces))
+    payload = {**pieces[0], "device": " + ".join(devices), "rows": rows}
+    write_sweep(name, payload, out)
     return payload
 
 

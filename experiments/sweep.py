@@ -36,18 +36,26 @@ def run_sweep(name: str, preset: str, points: list[tuple[float, DataConfig]], xl
             bar.write(f"{name} {xlabel}={x:g} {method}: {agg['mean']:.3f} {agg['pooled_ci95']}")
     payload = {"device": device(), "preset": preset, "seeds": list(seeds), "episodes_per_seed": episodes,
                "leaf_train_wall_s": round(leaf_wall, 1), "xlabel": xlabel, "rows": rows}
-    RESULTS.mkdir(exist_ok=True)
-    with (RESULTS / f"{name}.csv").open("w", newline="") as f:
+    write_sweep(name, payload)
+    return payload
+
+
+def write_sweep(name: str, payload: dict, root: Path | None = None) -> None:
+    """A sweep's ``NAME.csv``, ``.json``, ``.md`` and ``.png`` under ``root`` (``results/``)."""
+    root = RESULTS if root is None else root
+    root.mkdir(parents=True, exist_ok=True)
+    rows, xlabel = payload["rows"], payload["xlabel"]
+    with (root / f"{name}.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow([xlabel, "method", "success_mean", "pooled_ci95_lo", "pooled_ci95_hi", "per_seed"])
         for r in rows:
             w.writerow([r["x"], r["method"], f"{r['mean']:.4f}", *r["pooled_ci95"],
                         " ".join(f"{v:.3f}" for v in r["per_seed"])])
-    plot(name, rows, xlabel, f"{preset}: LeaF meta-trained once vs BC from scratch")
-    lines = [f"# {name}", "", f"{xlabel} | method | success (mean of {len(seeds)} seeds) | pooled 95% CI", "---|---|---|---"]
+    plot(name, rows, xlabel, f"{payload['preset']}: LeaF meta-trained once vs BC from scratch", root)
+    lines = [f"# {name}", "", f"{xlabel} | method | success (mean of {len(payload['seeds'])} seeds) | pooled 95% CI",
+             "---|---|---|---"]
     lines += [f"{r['x']:g} | {r['method']} | {r['mean']:.3f} | {r['pooled_ci95']}" for r in rows]
-    write(name, payload, "\n".join(lines) + "\n")
-    return payload
+    write(name, payload, "\n".join(lines) + "\n", root=root)
 
 
 def plot(name: str, rows: list[dict], xlabel: str, title: str, root: Path | None = None) -> None:

@@ -11,3 +11,6 @@ def test_noise_reaches_the_actions():
     # Unit-variance noise on actions clipped to [-1, 1] keeps the point mass from ending within 2 cm.
     loud = noisy_expert_episodes(family, 1.0, episodes=8, seed=0)
     assert loud["final_success"] < 0.5 and loud["mean_return"] < clean["mean_return"]
+    # the clean expert is in success by the horizon; noise delays it (or never: horizon + 1)
+    assert 1 <= clean["first_success_step"]["p90"] <= family.horizon
+    assert loud["first_success_step"]["median"] > clean["first_success_step"]["median"]

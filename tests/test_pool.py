@@ -65,3 +65,20 @@ def test_the_command_says_what_is_wrong_in_one_line(tmp_path, capsys):
     with pytest.raises(SystemExit) as stop:
         pool.run_main(pool.main, ["t1", str(tmp_path / "a"), str(tmp_path / "b")])
     assert stop.value.code == 2 and capsys.readouterr().err.strip().startswith("error: replicates share seeds")
+
+
+def test_merge_adds_a_sweeps_later_points(tmp_path):
+    def point(x, method, rate):
+        return {"x": x, "method": method, "per_seed": [rate], "episodes_per_seed": 200, "mean": rate,
+                "seed_ci95": [rate, rate], "pooled_ci95": [0.0, 1.0]}
+    base = {"preset": "p", "seeds": [3], "episodes_per_seed": 200, "xlabel": "steps left", "leaf_train_wall_s": 1.0}
+    paths = [tmp_path / "a.json", tmp_path / "b.json"]
+    paths[0].write_text(json.dumps({**base, "device": "gpu", "rows": [point(50, "bc-few", 1.0), point(10, "bc-few", 0.9)]}))
+    paths[1].write_text(json.dumps({**base, "device": "cpu", "rows": [point(2, "bc-few", 0.1)]}))
+    out = pool.merge("fig5", tmp_path / "gpu", paths)
+    assert [r["x"] for r in out["rows"]] == [50, 10, 2] and out["device"] == "gpu + cpu"
+    csv_rows = (tmp_path / "gpu" / "fig5.csv").read_text().splitlines()
+    assert len(csv_rows) == 4 and csv_rows[-1].startswith("2,bc-few,0.1000")
+    (tmp_path / "plain.json").write_text(json.dumps({"seeds": [3], "episodes_per_seed": 200, "rows": []}))
+    with pytest.raises(BadInput, match="neither a table"):
+        pool.merge("fig9", tmp_path / "gpu", [tmp_path / "plain.json"])
