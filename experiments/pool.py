@@ -101,8 +101,8 @@ def merge(name: str, out: Path, paths: list[Path]) -> dict:
     if any("xlabel" not in p for p in pieces):
         raise BadInput(f"--merge {name}: neither a table ({', '.join(TABLES)}) nor a sweep (a JSON with 'xlabel')")
     rows = list(cells.values())  # in the pieces' order: the points of the first, then those a later one adds
-    devices = list(dict.fromkeys(p["device"] for p in pieces))
-    payload = {**pieces[0], "device": " + ".join(devices), "rows": rows}
+    names = list(dict.fromkeys(p["device"] for p in pieces))
+    payload = {**pieces[0], "device": " + ".join(names), "rows": rows}
     write_sweep(name, payload, out)
     return payload
 

@@ -19,7 +19,7 @@ from tasks.registry import make
 
 
 def run_sweep(name: str, preset: str, points: list[tuple[float, DataConfig]], xlabel: str, seeds, episodes: int,
-              leaf_method: str = "leaf-metric", iterations: int | None = None) -> dict:
+              leaf_method: str = "leaf-metric", iterations: int | None = None, out: Path | None = None) -> dict:
     base = get_preset(preset, iterations=iterations)
     family = make(base.data.family)
     runs = RESULTS / "runs" / preset  # shared by the sweeps of one preset: the second resumes, not retrains
@@ -36,7 +36,7 @@ def run_sweep(name: str, preset: str, points: list[tuple[float, DataConfig]], xl
             bar.write(f"{name} {xlabel}={x:g} {method}: {agg['mean']:.3f} {agg['pooled_ci95']}")
     payload = {"device": device(), "preset": preset, "seeds": list(seeds), "episodes_per_seed": episodes,
                "leaf_train_wall_s": round(leaf_wall, 1), "xlabel": xlabel, "rows": rows}
-    write_sweep(name, payload)
+    write_sweep(name, payload, out)
     return payload
 
 
@@ -58,8 +58,7 @@ def write_sweep(name: str, payload: dict, root: Path | None = None) -> None:
     write(name, payload, "\n".join(lines) + "\n", root=root)
 
 
-def plot(name: str, rows: list[dict], xlabel: str, title: str, root: Path | None = None) -> None:
-    root = RESULTS if root is None else root
+def plot(name: str, rows: list[dict], xlabel: str, title: str, root: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -96,8 +95,14 @@ def sweep_main(name: str, preset: str, field: str, values: list, xlabel: str, do
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--iterations", type=int, default=None, help="override the preset's (smoke tests only)")
+    p.add_argument("--points", type=float, nargs="+", default=None,
+                   help=f"only these of the figure's points {values} (to add to a run: experiments.pool --merge)")
+    p.add_argument("--out", type=Path, default=None, help="write NAME.* here instead of results/ (run dirs stay there)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     args = p.parse_args()
     progress.set_quiet(args.quiet)
-    run_sweep(name, preset, data_points(preset, **{field: values}), xlabel, args.seeds, args.episodes,
-              iterations=args.iterations)
+    points = values if args.points is None else [v for v in values if v in args.points]
+    if args.points is not None and len(points) < len(set(args.points)):
+        p.error(f"--points: the figure's points are {values}")
+    run_sweep(name, preset, data_points(preset, **{field: points}), xlabel, args.seeds, args.episodes,
+              iterations=args.iterations, out=args.out)

@@ -31,7 +31,7 @@ from experiments.common import (
     write,
 )
 from leafjax import checkpoint, progress
-from leafjax.config import to_dict
+from leafjax.config import canonical_json, to_dict
 from leafjax.methods import get_method
 from leafjax.plots import read_metrics, table_bars
 from leafjax.presets import get_preset
@@ -86,7 +86,7 @@ def config_fingerprint(cfg) -> str:
     """A short hash of a cell's config, the same for all its seeds: the definition a row was evaluated under."""
     d = to_dict(dataclasses.replace(cfg, seed=0))
     d = {k: v for k, v in d.items() if k not in NEUTRAL_FIELDS or v != NEUTRAL_FIELDS[k]}
-    return hashlib.sha256(json.dumps(d, indent=2, sort_keys=True).encode()).hexdigest()[:12]
+    return hashlib.sha256(canonical_json(d).encode()).hexdigest()[:12]
 
 
 def config_changes(trained, cfg) -> list[str]:

@@ -164,5 +164,10 @@ def from_dict(d: dict[str, Any]) -> Config:
     return Config(data=data, **d)
 
 
+def canonical_json(d: dict[str, Any]) -> str:
+    """The one JSON spelling of a config dict (sorted keys): what ``config.json`` holds and fingerprints hash."""
+    return json.dumps(d, indent=2, sort_keys=True)
+
+
 def to_json(cfg: Config) -> str:
-    return json.dumps(to_dict(cfg), indent=2, sort_keys=True)
+    return canonical_json(to_dict(cfg))
