@@ -47,6 +47,7 @@ class Row:
     flaw: str | None = None  # another flaw than the preset's (e.g. "mixed" demos)
     init_from: dict = field(default_factory=dict)  # family -> the row (key) whose theta starts each seed
     config: dict = field(default_factory=dict)  # family -> Config fields of this cell over its preset's
+    data: dict = field(default_factory=dict)  # family -> DataConfig fields of this cell over its preset's
     variant: str = ""  # names a second row of the same method and flaw (its config differs) in the key
 
     @property
@@ -66,9 +67,10 @@ class Table:
 
 
 def cell_config(table: Table, family: str, row: Row, iterations: int | None):
-    """A cell's config: its family's preset, the row's method and fields over it; ``iterations`` (a smoke
-    test's) over a row's own."""
+    """A cell's config: its family's preset, the row's method, fields and dataset fields over it;
+    ``iterations`` (a smoke test's) over a row's own."""
     cfg = dataclasses.replace(get_preset(table.presets[family]), method=row.method, **row.config.get(family, {}))
+    cfg = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, **row.data.get(family, {})))
     if iterations is not None:
         cfg = dataclasses.replace(cfg, iterations=iterations)
     if family in row.init_from:  # seed s starts from seed s of that row's cell (trained first: rows go in order)
