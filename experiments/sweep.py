@@ -14,7 +14,7 @@ from experiments.common import RESULTS, aggregate, device, evaluate_seeds, train
 from leafjax import progress
 from leafjax.config import DataConfig
 from leafjax.demos import ensure_dataset
-from leafjax.presets import get_preset
+from leafjax.presets import PRESETS, get_preset
 from tasks.registry import make
 
 
@@ -98,11 +98,15 @@ def sweep_main(name: str, preset: str, field: str, values: list, xlabel: str, do
     p.add_argument("--points", type=float, nargs="+", default=None,
                    help=f"only these of the figure's points {values} (to add to a run: experiments.pool --merge)")
     p.add_argument("--out", type=Path, default=None, help="write NAME.* here instead of results/ (run dirs stay there)")
+    p.add_argument("--preset", default=preset, choices=sorted(PRESETS),
+                   help=f"meta-train and record the points from this preset (default {preset}; another one's "
+                        f"figure is NAME_PRESET.*, its run dirs under results/runs/PRESET)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     args = p.parse_args()
     progress.set_quiet(args.quiet)
     points = values if args.points is None else [v for v in values if v in args.points]
     if args.points is not None and len(points) < len(set(args.points)):
         p.error(f"--points: the figure's points are {values}")
-    run_sweep(name, preset, data_points(preset, **{field: points}), xlabel, args.seeds, args.episodes,
+    out_name = name if args.preset == preset else f"{name}_{args.preset}"
+    run_sweep(out_name, args.preset, data_points(args.preset, **{field: points}), xlabel, args.seeds, args.episodes,
               iterations=args.iterations, out=args.out)

@@ -31,7 +31,7 @@ from experiments.common import (
     write,
 )
 from leafjax import checkpoint, progress
-from leafjax.config import canonical_json, to_dict
+from leafjax.config import canonical_json, identity, to_dict
 from leafjax.methods import get_method
 from leafjax.plots import read_metrics, table_bars
 from leafjax.presets import get_preset
@@ -79,16 +79,10 @@ def cell_config(table: Table, family: str, row: Row, iterations: int | None):
     return cfg if row.flaw is None else dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, flaw=row.flaw))
 
 
-# Config fields added after cells were fingerprinted, at the value that leaves a run as it was before
-# them: left out of the hash there, so that a new option does not mark every evaluated cell stale.
-NEUTRAL_FIELDS = {"validation_fold": None}
-
-
 def config_fingerprint(cfg) -> str:
-    """A short hash of a cell's config, the same for all its seeds: the definition a row was evaluated under."""
-    d = to_dict(dataclasses.replace(cfg, seed=0))
-    d = {k: v for k, v in d.items() if k not in NEUTRAL_FIELDS or v != NEUTRAL_FIELDS[k]}
-    return hashlib.sha256(canonical_json(d).encode()).hexdigest()[:12]
+    """A short hash of a cell's config, the same for all its seeds: the definition a row was evaluated under
+    (fields added since, at their old value, left out: a new option marks no evaluated cell stale)."""
+    return hashlib.sha256(canonical_json(identity(dataclasses.replace(cfg, seed=0))).encode()).hexdigest()[:12]
 
 
 def config_changes(trained, cfg) -> list[str]:

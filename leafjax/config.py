@@ -32,6 +32,9 @@ class DataConfig:
     """tasks in the dataset, split by task into 5 folds"""
     n_demos: int = 4
     """demonstrations per task"""
+    expert_speed: float = 1.0
+    """the demonstrator's pace: each action it commands is scaled by this (1: the scripted expert as
+    is; below 1 a slower demonstrator, e.g. Fig. 5's paced like the paper's trained one, README)"""
     seed: int = 0
     """dataset seed (tasks, start states, bias direction, noise)"""
 
@@ -153,6 +156,26 @@ class Config:
 
 def to_dict(cfg: Config) -> dict[str, Any]:
     return dataclasses.asdict(cfg)
+
+
+# Fields added after datasets were named and table cells fingerprinted, at the value that leaves a
+# dataset or a run as it was before: identities leave them out there, so no old name or cell changes.
+ADDED_DATA_FIELDS = {"expert_speed": 1.0}
+ADDED_FIELDS = {"validation_fold": None}
+
+
+def _without_added(d: dict[str, Any], added: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in d.items() if k not in added or v != added[k]}
+
+
+def data_identity(data: DataConfig) -> dict[str, Any]:
+    """What names a dataset: its DataConfig's fields, less the added ones at their old value."""
+    return _without_added(dataclasses.asdict(data), ADDED_DATA_FIELDS)
+
+
+def identity(cfg: Config) -> dict[str, Any]:
+    """What fingerprints a run's config: :func:`to_dict` less the added fields at their old value."""
+    return {**_without_added(to_dict(cfg), ADDED_FIELDS), "data": data_identity(cfg.data)}
 
 
 def from_dict(d: dict[str, Any]) -> Config:

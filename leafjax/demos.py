@@ -31,7 +31,7 @@ import numpy as np
 from flax import struct
 
 from leafjax import progress
-from leafjax.config import DataConfig
+from leafjax.config import DataConfig, data_identity
 from tasks.base import TaskFamily
 
 SCHEMA_VERSION = 3  # 2: folds hold a held-out perfect demo per task; 3: gripper tasks hold door_pos
@@ -153,8 +153,10 @@ def draw_flaw(family: TaskFamily, cfg: DataConfig, key: jax.Array, bias: jax.Arr
 
 
 # ---- recording ------------------------------------------------------------------------------
-def record_demo(family: TaskFamily, task, flaw: DemoFlaw, key: jax.Array) -> tuple[Demos, jax.Array]:
-    """Rolls the (flawed) expert out for one episode of ``task``: ``Demos`` [T, ...] and success."""
+def record_demo(family: TaskFamily, task, flaw: DemoFlaw, key: jax.Array,
+                speed: float = 1.0) -> tuple[Demos, jax.Array]:
+    """Rolls the (flawed) expert out for one episode of ``task``: ``Demos`` [T, ...] and success.
+    ``speed`` scales each action the demonstrator commands (its pace), before any action noise."""
     key_reset, key_noise = jax.random.split(key)
     uses_gesture = hasattr(family, "gesture")
 
@@ -162,7 +164,7 @@ def record_demo(family: TaskFamily, task, flaw: DemoFlaw, key: jax.Array) -> tup
         action = family.expert(state, task, flaw.aim_offset)
         if uses_gesture:
             action = jnp.where(flaw.gesture, family.gesture(state, task, flaw.aim_offset), action)
-        action = noisy_action(action, key_t, flaw.action_noise)
+        action = noisy_action(speed * action, key_t, flaw.action_noise)
         return family.step(state, action), (state.obs, action)
 
     state = family.reset_to_task(key_reset, task)
@@ -190,7 +192,7 @@ def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
                          flaws, perfect_flaw)
     keys = jnp.concatenate([jax.random.split(key_demo, shape),
                             jax.random.split(jax.random.fold_in(key_demo, 1), cfg.n_tasks)[:, None]], 1)
-    per_task = jax.vmap(lambda task, f, k: record_demo(family, task, f, k), in_axes=(None, 0, 0))
+    per_task = jax.vmap(lambda task, f, k: record_demo(family, task, f, k, cfg.expert_speed), in_axes=(None, 0, 0))
     record = jax.jit(jax.vmap(per_task))
 
     def record_tasks(idx):  # tasks idx: their flawed demos, then one perfect demo each
@@ -218,7 +220,7 @@ def split_folds(demo_set: DemoSet) -> list[DemoSet]:
 # ---- disk format ----------------------------------------------------------------------------
 def dataset_name(cfg: DataConfig) -> str:
     """A folder name that changes whenever anything that shapes the demos changes."""
-    identity = {"schema_version": SCHEMA_VERSION, **dataclasses.asdict(cfg)}
+    identity = {"schema_version": SCHEMA_VERSION, **data_identity(cfg)}
     digest = hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()
     return f"{cfg.family}-{cfg.flaw}-{digest[:10]}"
 

@@ -18,6 +18,9 @@ _FAST_2D = dict(hidden=(64, 64), envs_per_task=20, n_meta=20)
 _GPU_3D = dict(hidden=(64, 64, 64, 64), tasks_per_batch=20, envs_per_task=20, n_meta=20, iterations=600,
                entropy_coef=0.0)
 
+_POINT_NAV_PERFECT = Config(data=DataConfig(family="point_nav", flaw="perfect"), method="leaf-metric", iterations=200,
+                            policy="slots", inner_min_action=0.1, **_FAST_2D)
+
 PRESETS: dict[str, tuple[Config, str]] = {
     "point_nav-biased": (
         Config(data=DataConfig(family="point_nav", flaw="biased", bias=0.10), method="leaf-metric", iterations=200,
@@ -29,9 +32,16 @@ PRESETS: dict[str, tuple[Config, str]] = {
     # The inner loss skips the frames where the demonstrator stands still (82% of them): with a biased demo they
     # point at neither target, and picked the wrong one at 10 cm more often than a coin would (README, Fig. 4)
     "point_nav-perfect": (
-        Config(data=DataConfig(family="point_nav", flaw="perfect"), method="leaf-metric", iterations=200,
-               policy="slots", inner_min_action=0.1, **_FAST_2D),
+        _POINT_NAV_PERFECT,
         "Figs. 4 and 5: point_nav from perfect demos (every method ~100% in the paper)",
+    ),
+    # The same with a demonstrator at a third of the scripted expert's pace: in success after a median 24
+    # steps (p10 13, p90 37), not 7, nearer the paper's trained expert (about step 21 by its Fig. 5), so that
+    # truncation cuts the arrival off about where it did there (`experiments.expert_noise --speed`; README).
+    # Set from the arrival times (1/2: median 16; 1/4: 33, and 8% never arrive), before any run on it
+    "point_nav-perfect-slow": (
+        dataclasses.replace(_POINT_NAV_PERFECT, data=dataclasses.replace(_POINT_NAV_PERFECT.data, expert_speed=1 / 3)),
+        "Fig. 5 paced like the paper: point_nav from perfect demos of a demonstrator at 1/3 the expert's pace",
     ),
     "point_nav-truncated": (
         Config(data=DataConfig(family="point_nav", flaw="truncated", steps_left=10), method="leaf-metric",
