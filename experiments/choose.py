@@ -63,7 +63,8 @@ def summary_lines(results: list[dict]) -> list[str]:
     return lines
 
 
-def write_summary(root: Path = ROOT) -> None:
+def write_summary(root: Path | None = None) -> None:
+    root = ROOT if root is None else root
     results = [json.loads(p.read_text()) for p in sorted(root.glob("*.json"))]
     (root / "README.md").write_text("\n".join(summary_lines(results)) + "\n")
 

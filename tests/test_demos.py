@@ -1,6 +1,7 @@
 """Flaw functions, the recorder, the fold split and the loader's validation."""
 
 import dataclasses
+import hashlib
 import json
 import shutil
 
@@ -164,6 +165,29 @@ def test_loader_checks_metadata(dataset, family, tmp_path, key, value):
 def test_dataset_name_changes_with_flaw_parameters():
     assert demos.dataset_name(small("biased")) != demos.dataset_name(small("biased", bias=0.05))
     assert demos.dataset_name(small("biased")) == demos.dataset_name(small("biased"))
+    assert demos.dataset_name(small("biased")) != demos.dataset_name(small("biased", expert_speed=0.5))
+
+
+def test_a_field_added_later_leaves_old_dataset_names_as_they_were():
+    """At its default, expert_speed is not in the hash: datasets recorded before it keep their folders."""
+    cfg = small("biased")
+    old = {k: v for k, v in dataclasses.asdict(cfg).items() if k != "expert_speed"}
+    digest = hashlib.sha256(json.dumps({"schema_version": demos.SCHEMA_VERSION, **old}, sort_keys=True).encode())
+    assert demos.dataset_name(cfg) == f"point_nav-biased-{digest.hexdigest()[:10]}"
+
+
+def test_expert_speed_scales_every_commanded_action(family):
+    """A slower demonstrator: the same expert's actions times the speed; from the same start state its
+    first action is exactly the speed times the full-speed one, and it covers less ground."""
+    task = family.sample_task(jax.random.PRNGKey(0))
+    flaw = demos._single_flaw("perfect", small(), jax.random.PRNGKey(1), jnp.zeros(2), family.horizon)
+    full, _ = demos.record_demo(family, task, flaw, jax.random.PRNGKey(2))
+    slow, _ = demos.record_demo(family, task, flaw, jax.random.PRNGKey(2), speed=0.25)
+    np.testing.assert_allclose(slow.obs[0], full.obs[0])
+    np.testing.assert_allclose(slow.actions[0], 0.25 * full.actions[0], rtol=1e-6)
+    assert float(jnp.abs(slow.actions).max()) <= 0.25 + 1e-6
+    moved = lambda d: float(jnp.linalg.norm(d.obs[5, :2] - d.obs[0, :2]))  # xy after 5 steps
+    assert moved(slow) < 0.5 * moved(full)
 
 
 def test_two_runs_generating_the_same_dataset_at_once(tmp_path, monkeypatch):

@@ -145,6 +145,9 @@ def test_a_variant_row_has_its_own_key_run_dir_and_config():
     assert (cfg.method, cfg.data.flaw, cfg.target_kl) == ("leaf-metric", "gesture", DOOR_METRIC_TARGET_KL) and cfg.target_kl > 0
     assert table.cell_config(TABLE2, "door", plain, None).target_kl == 0
     assert table.cell_root(TABLE2, "door", kl_row) != table.cell_root(TABLE2, "door", plain)
+    more = Row("m", "leaf-l2", {"point_nav": 1}, data={"point_nav": {"n_tasks": 70}}, variant="t70")
+    more_cfg, base_cfg = (table.cell_config(TINY, "point_nav", r, None) for r in (more, TINY.row("leaf-l2")))
+    assert table.config_changes(more_cfg, base_cfg) == ["data.n_tasks"] and more_cfg.data.n_tasks == 70
     step = table.cell_config(TABLE2, "door", TABLE2.row("leaf-metric+step200"), None)  # the third: only the step-down
     assert table.config_changes(step, table.cell_config(TABLE2, "door", plain, None)) == ["meta_lr_drop", "meta_lr_drop_at"]
     assert (step.meta_lr_drop_at, step.meta_lr_drop) == (200, 0.1)
@@ -158,8 +161,11 @@ def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch)
     assert table.config_fingerprint(dataclasses.replace(cfg, seed=3)) == cell["config"]  # seeds share a definition
     # a field added later leaves the hash as it was at its neutral value, and changes it otherwise
     before = {k: v for k, v in to_dict(dataclasses.replace(cfg, seed=0)).items() if k != "validation_fold"}
+    before["data"] = {k: v for k, v in before["data"].items() if k != "expert_speed"}
     assert cell["config"] == hashlib.sha256(json.dumps(before, indent=2, sort_keys=True).encode()).hexdigest()[:12]
     assert table.config_fingerprint(dataclasses.replace(cfg, validation_fold=0)) != cell["config"]
+    slow = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, expert_speed=0.5))
+    assert table.config_fingerprint(slow) != cell["config"]
     assert "changed" in table.staleness(TINY, cell, iterations=7)  # the cell's config now has 7 iterations
     changed = Table(TINY.name, TINY.title, TINY.presets, [Row("LeaF, L2 loss", "leaf-l2", {"point_nav": 100},
                                                               config={"point_nav": {"inner_lr": 0.5}})])
