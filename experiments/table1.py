@@ -22,8 +22,8 @@ TABLE1 = Table(
         Row("meta-imitation (masked-states)", "meta-imitation-masked", {"point_nav": 100, "reacher": 60}),
         Row("LeaF (ours)", "leaf-metric", {"point_nav": 100, "reacher": 90}),
         # 4000 tasks (3200 to train on), not 1000: the 1000-task row fit its training tasks better than unseen
-        # ones (0.957 on a training fold, 0.878 held out).  A candidate against the row above, chosen or not on
-        # validation fold 0 (`experiments.choose`, results/choose/; README), never on the held-out fold
+        # ones (0.957 on a training fold, 0.878 held out).  Chosen over 1000 on validation fold 0, never on the
+        # held-out fold, though by 0.3 points, inside the noise (`experiments.choose`, results/choose/; README)
         Row("LeaF (ours), 4000 tasks", "leaf-metric", {"reacher": 90}, data={"reacher": {"n_tasks": 4000}},
             variant="tasks4000"),
     ],

@@ -177,6 +177,8 @@ def record_demo(family: TaskFamily, task, flaw: DemoFlaw, key: jax.Array,
 def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
     """Samples ``cfg.n_tasks`` tasks and records ``cfg.n_demos`` flawed demos and one perfect demo of each."""
     check_flaw(family, cfg.flaw)
+    if not cfg.expert_speed > 0:
+        raise DemoError(f"--data.expert-speed {cfg.expert_speed}: must be above 0 (1: the expert's own pace)")
     key = jax.random.PRNGKey(cfg.seed)
     key_tasks, key_bias, key_flaw, key_demo = jax.random.split(key, 4)
     bias = bias_vector(key_bias, cfg.bias, family.goal_dim)

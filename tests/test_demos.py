@@ -188,6 +188,8 @@ def test_expert_speed_scales_every_commanded_action(family):
     assert float(jnp.abs(slow.actions).max()) <= 0.25 + 1e-6
     moved = lambda d: float(jnp.linalg.norm(d.obs[5, :2] - d.obs[0, :2]))  # xy after 5 steps
     assert moved(slow) < 0.5 * moved(full)
+    with pytest.raises(demos.DemoError, match="expert-speed"):
+        demos.generate(family, small(expert_speed=0.0))
 
 
 def test_two_runs_generating_the_same_dataset_at_once(tmp_path, monkeypatch):
