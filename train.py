@@ -22,8 +22,8 @@ def check_bookkeeping(cfg) -> None:
 
 
 def main(argv: list[str]) -> int:
-    from leafjax import checkpoint, progress
-    from leafjax.presets import changed_fields
+    from leafjax import progress
+    from leafjax.presets import run_config_changes
     from leafjax.trainer import train, train_folds
 
     args, cfg = parse_with_preset(argv, "train.py", _args)
@@ -32,12 +32,9 @@ def main(argv: list[str]) -> int:
         raise BadInput("--run-dir DIR is required")
     check_bookkeeping(cfg)
     train_folds(cfg)  # a bad --validation-fold fails here, before any dataset is recorded
-    if checkpoint.config_path(args.run_dir).exists():
-        saved = checkpoint.read_config(args.run_dir)
-        diff = [f for f in changed_fields(saved, cfg) if f != "iterations"]
-        if diff:
-            raise BadInput(f"{args.run_dir} holds a run with a different config ({', '.join(diff)}); "
-                           "use a new --run-dir")
+    diff = run_config_changes(args.run_dir, cfg)
+    if diff:
+        raise BadInput(f"{args.run_dir} holds a run with a different config ({', '.join(diff)}); use a new --run-dir")
     train(cfg, args.run_dir, quiet=args.quiet)
     return 0
 

@@ -19,11 +19,13 @@ import dataclasses
 import json
 from pathlib import Path
 
-from experiments.common import RESULTS, aggregate, device, evaluate_seeds, fmt_rate, seed_dirs, train_method
-from leafjax import checkpoint, progress
+from experiments.common import RESULTS, aggregate, device, evaluate_seeds, fmt_rate, seed_dirs
+from experiments.table import read_train_record, train_recorded, train_wall
+from leafjax import progress
 from leafjax.cli import BadInput, parse_with_preset, run_main
 from leafjax.config import to_dict
-from leafjax.presets import changed_fields
+from leafjax.presets import run_config_changes
+from leafjax.trainer import train_folds
 
 ROOT = RESULTS / "choose"
 RUNS = RESULTS / "runs" / "choose"
@@ -33,8 +35,6 @@ def candidate_config(train_flags: list[str], fold: int):
     """The config of ``train_flags`` (train.py's flags) with ``fold`` kept out of training."""
     _, cfg = parse_with_preset(train_flags, "experiments.choose", lambda p: None)
     cfg = dataclasses.replace(cfg, validation_fold=fold)
-    from leafjax.trainer import train_folds
-
     train_folds(cfg)  # a validation fold that is the held-out one (or no fold) fails here
     return cfg
 
@@ -42,11 +42,9 @@ def candidate_config(train_flags: list[str], fold: int):
 def check_runs(dirs: list[Path], cfg) -> None:
     """Refuses run dirs of another setting than ``cfg`` (their seeds aside): a name is one candidate."""
     for d in dirs:
-        if checkpoint.config_path(d).exists():
-            diff = [f for f in changed_fields(checkpoint.read_config(d), dataclasses.replace(cfg, seed=0))
-                    if f not in ("seed", "iterations")]
-            if diff:
-                raise BadInput(f"{d} holds a run of another setting ({', '.join(diff)}); choose another NAME")
+        diff = run_config_changes(d, cfg, ignore=("seed", "iterations"))
+        if diff:
+            raise BadInput(f"{d} holds a run of another setting ({', '.join(diff)}); choose another NAME")
 
 
 def summary_lines(results: list[dict]) -> list[str]:
@@ -84,22 +82,21 @@ def main(argv: list[str]) -> int:
         raise BadInput("give the candidate's train.py flags after --, e.g. -- --preset reacher-biased")
     progress.set_quiet(args.quiet)
     cfg = candidate_config(flags, args.fold)
-    dirs = seed_dirs(RUNS / args.name, args.seeds)
+    root = RUNS / args.name
+    dirs = seed_dirs(root, args.seeds)
     check_runs(dirs, cfg)
-    record = RUNS / args.name / "train.json"
     if args.stage in ("all", "train"):
-        _, wall = train_method(cfg, args.seeds, RUNS / args.name, quiet=args.quiet)
-        record.write_text(json.dumps({"device": device(), "wall_s": round(wall, 1)}) + "\n")
-        print(f"{args.name}: trained seeds {args.seeds} in {wall:.0f} s on {device()}")
+        train_recorded(cfg, args.seeds, root, quiet=args.quiet)
+        print(f"{args.name}: trained seeds {args.seeds} on {device()}")
     if args.stage == "train":
         return 0
-    if not record.exists():
-        raise BadInput(f"{RUNS / args.name}: not trained (run --stage train first)")
-    trained = json.loads(record.read_text())
+    record = read_train_record(root)
+    if record is None or not set(args.seeds) <= set(record["seeds"]):
+        raise BadInput(f"{root}: seeds {args.seeds} not trained (run --stage train first)")
     agg = aggregate(evaluate_seeds(dirs, args.episodes, fold=args.fold))
     result = {"name": args.name, "train_flags": flags, "fold": args.fold, "seed_list": args.seeds,
-              "config": to_dict(dataclasses.replace(cfg, seed=0)), "train_wall_s": trained["wall_s"],
-              "device": trained["device"], "eval_device": device(), **agg}
+              "config": to_dict(dataclasses.replace(cfg, seed=0)), "train_wall_s": train_wall(root, record),
+              "device": " + ".join(record["devices"]), "eval_device": device(), **agg}
     ROOT.mkdir(parents=True, exist_ok=True)
     (ROOT / f"{args.name}.json").write_text(json.dumps(result, indent=2) + "\n")
     write_summary()

@@ -99,13 +99,16 @@ def cell_root(table: Table, family: str, row: Row) -> Path:
 
 
 def train_cell(table: Table, family: str, row: Row, seeds, iterations: int | None, quiet: bool = False) -> None:
-    """Trains a cell's seeds (resuming their run dirs) and records, in ``train.json`` beside them, which
-    seeds were trained and on which devices, so that ``--stage eval`` (on another machine, say) can
-    report it.  Seeds trained in separate calls (``--seeds 0 1``, then ``--seeds 2``) add up in one
-    record.  It is written first, so a run killed mid-training and resumed later still names both
-    devices."""
-    cfg = cell_config(table, family, row, iterations)
-    root = cell_root(table, family, row)
+    """Trains a cell's seeds, resuming their run dirs (:func:`train_recorded`)."""
+    train_recorded(cell_config(table, family, row, iterations), seeds, cell_root(table, family, row), quiet)
+
+
+def train_recorded(cfg, seeds, root: Path, quiet: bool = False) -> None:
+    """Trains ``cfg``'s seeds in ``root/seedS`` (one vmapped run) and records, in ``train.json`` beside them,
+    which seeds were trained and on which devices, so that an evaluation elsewhere (``--stage eval`` on
+    another machine, say) can report it and :func:`train_wall`.  Seeds trained in separate calls
+    (``--seeds 0 1``, then ``--seeds 2``) add up in one record.  It is written first, so a run killed
+    mid-training and resumed later still names both devices."""
     record = read_train_record(root) or {"seeds": [], "devices": []}
     split = [r for r in train_runs(record) if set(r) & set(seeds) and set(r) != set(seeds)]
     if split:  # train_wall sums the runs' walls: a seed trained in two groupings would be counted wrong

@@ -132,6 +132,16 @@ def changed_fields(a: Config, b: Config) -> list[str]:
     return out
 
 
+def run_config_changes(run_dir, cfg: Config, ignore=("iterations",)) -> list[str]:
+    """The fields (``ignore`` aside) in which the run in ``run_dir`` was configured otherwise than ``cfg``;
+    none where the folder holds no run yet.  A run dir is resumed only under its own config."""
+    from leafjax import checkpoint
+
+    if not checkpoint.config_path(run_dir).exists():
+        return []
+    return [f for f in changed_fields(checkpoint.read_config(run_dir), cfg) if f not in ignore]
+
+
 def main(argv: list[str]) -> int:
     """``python -m leafjax.presets``: prints the catalogue."""
     from leafjax.cli import BadInput
