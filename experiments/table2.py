@@ -42,6 +42,13 @@ DOOR_METRIC_TARGET_KL = 0.2
 # lr 0.01.  As pick's rows and reacher's preset step down at a plateau.
 DOOR_METRIC_STEP_DOWN = {"meta_lr_drop_at": 200, "meta_lr_drop": 0.1}
 
+# Door leaf-metric's fourth row: the step down at 100.  Fixed on 2026-12-22 beside two other schedules
+# (scripts/jobs/door_metric_candidates.txt: this row's step down at 200, and a third of the meta lr with
+# the step down at 200), each trained with validation fold 0 kept out and scored there, 200 episodes a
+# seed (results/choose/door-*.json): step100 91.5, lr003-step200 88.8, step200 84.8.  The rule, written
+# before they ran, was to train the highest as a row on all four folds and evaluate its held-out fold once.
+DOOR_METRIC_STEP_DOWN_100 = {"meta_lr_drop_at": 100, "meta_lr_drop": 0.1}
+
 # Pick's meta-imitation cell, the theta source of pick's LeaF rows, trained 100 iterations (2026-12-15,
 # 864 s on the 2-core CPU: all it had time for, of the preset's 600) and every pick LeaF row started from
 # those; the row says so, so that training it again gives the same source.  Its meta lr is constant, so
@@ -68,6 +75,8 @@ TABLE2 = Table(
             config={"door": {"target_kl": DOOR_METRIC_TARGET_KL}}, variant="kl"),
         Row("LeaF, learned metric, meta lr a tenth after 200", "leaf-metric", {"door": 100},
             config={"door": DOOR_METRIC_STEP_DOWN}, variant="step200"),
+        Row("LeaF, learned metric, meta lr a tenth after 100", "leaf-metric", {"door": 100},
+            config={"door": DOOR_METRIC_STEP_DOWN_100}, variant="step100"),
     ],
 )
 
