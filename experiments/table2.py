@@ -6,7 +6,7 @@ held-out fold and writes ``results/table2.md``, ``results/table2.json`` and the 
 ``results/table2.png``.  The second-to-last row meta-trains
 and tests leaf-critic on door with mixed demos (each demo one of perfect, biased, noisy, truncated
 or gesture); the one after it, door leaf-metric with PPO's early stop of the meta-updates, and the
-last, door leaf-metric with its meta learning rate a tenth after iteration 200.  On
+last two, door leaf-metric with its meta learning rate a tenth after iteration 200, then after 100.  On
 pick the LeaF rows start theta from the meta-imitation row's run of the same seed
 (``--init-from``), as the paper did for picking, at a std of 0.05 (``PICK_LEAF``); leaf-metric's
 alpha and phi start fresh, and leaf-critic starts from that run's whole procedure (``PICK_CRITIC``).
