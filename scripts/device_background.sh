@@ -5,7 +5,8 @@
 # each command there under setsid (logs/NAME.log, its exit status in logs/NAME.rc); every call (the
 # first, and later ones on the warm machine) then watches them until all have stopped or BUDGET is
 # nearly spent, printing each minute how many meta-iterations each run dir holds and the GPU's
-# utilisation, and tars the logs and the run dirs (results/runs) under $OUT as bg.tgz.
+# utilisation, and tars the logs and the run dirs (results/runs; each seed's last checkpoint) under $OUT as
+# bg.tgz.part-aa, -ab, ... (`cat bg.tgz.part-* | tar xz` here).
 source scripts/device_lib.sh
 BG=${BG:-/tmp/bg}
 if [ ! -f "$BG/started" ]; then
@@ -29,5 +30,13 @@ done
 for n in $(awk '$1 !~ /^#/ && NF {print $1}' "$JOBS"); do
   echo "== $n (exit $(cat "logs/$n.rc" 2>/dev/null || echo 'running'))"; grep -v warp "logs/$n.log" | tail -5
 done
-tar czf "$OUT/bg.tgz" logs results/runs
+# What comes back: the logs and each run dir but its older checkpoints (a door run's three seeds with all
+# their kept checkpoints came to 24.7 MB, over the 16 MiB a file may have), in parts of 15 MiB:
+#   cat bg.tgz.part-* | tar xz
+keep=$(for d in $(find results/runs -type d -name 'seed*' 2>/dev/null); do
+         find "$d" -path "$d/checkpoints" -prune -o -type f -print
+         last=$(ls "$d/checkpoints" 2>/dev/null | sort -n | tail -1)
+         [ -n "$last" ] && echo "$d/checkpoints/$last"
+       done; find results/runs -maxdepth 3 -name '*.json' -not -path '*seed*' 2>/dev/null)
+tar czf - logs $keep | split -b 15M - "$OUT/bg.tgz.part-"
 ls -la "$OUT"
