@@ -128,6 +128,10 @@ class Config:
     iteration.  Adam takes full-size steps even on a fully clipped batch's near-zero gradient, and
     large inner rates alpha magnify them (door leaf-metric's collapse, README, Table 2)"""
     entropy_coef: float = 0.01
+    door_progress_cap: float = 1.0
+    """the meta-training reward of a family with doors pays the goal handle's displacement up to this
+    many times the success threshold (20 cm); at 1 it stops paying at success, and the learned pulls
+    ended 18-22 cm out, half the misses within 2 cm of 20 (README, Table 2).  Success stays >= 20 cm"""
     gamma: float = 0.995
     gae_lambda: float = 0.97
     baseline_reg: float = 1e-3
@@ -161,7 +165,7 @@ def to_dict(cfg: Config) -> dict[str, Any]:
 # Fields added after datasets were named and table cells fingerprinted, at the value that leaves a
 # dataset or a run as it was before: identities leave them out there, so no old name or cell changes.
 ADDED_DATA_FIELDS = {"expert_speed": 1.0}
-ADDED_FIELDS = {"validation_fold": None}
+ADDED_FIELDS = {"validation_fold": None, "door_progress_cap": 1.0}
 
 
 def _without_added(d: dict[str, Any], added: dict[str, Any]) -> dict[str, Any]:

@@ -16,7 +16,7 @@ import optax
 
 from leafjax import progress
 from leafjax.demos import Demos, DemoSet
-from leafjax.meta import Learner
+from leafjax.meta import Learner, family_of
 from leafjax.rollout import rollout
 
 EVAL_CHUNK = 50  # episodes per jitted call (one compile for all; the progress bar moves per chunk)
@@ -125,9 +125,7 @@ def summarise(successes) -> dict:
 @functools.cache
 def learner_for(cfg) -> Learner:
     """One Learner per config, so repeated evaluations reuse their compiled functions."""
-    from tasks.registry import make
-
-    return Learner(cfg, make(cfg.data.family))
+    return Learner(cfg, family_of(cfg))
 
 
 def restore_params(learner: Learner, run_dirs, cfgs, log=print):
@@ -169,7 +167,6 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
     from leafjax.cli import BadInput, require_run_dir
     from leafjax.demos import N_FOLDS
     from leafjax.presets import changed_fields
-    from tasks.registry import make
 
     for d in run_dirs:
         require_run_dir(d)
@@ -182,7 +179,7 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
         raise BadInput(f"--fold {fold}: folds are 0..{N_FOLDS - 1}")
     if episodes < 1:
         raise BadInput(f"--episodes {episodes}: must be at least 1")
-    family = make(cfg.data.family)
+    family = family_of(cfg)
     learner = learner_for(cfg)
     counts = tuple(cfg.inner_steps if k is None else k for k in steps)
     if not counts:

@@ -25,7 +25,7 @@ from leafjax.losses import LOSSES, l2_value
 from leafjax.methods import Method, get_method
 from leafjax.rollout import Trajectory, rollout_groups
 from tasks.base import TaskFamily
-from tasks.registry import check_name
+from tasks.registry import check_name, make
 
 
 @struct.dataclass
@@ -72,6 +72,20 @@ def loss_name(method: Method, cfg: Config) -> str:
             raise BadInput(f"--critic-base {cfg.critic_base}: only leaf-critic has a critic (method {method.name})")
         return method.loss or "l2"
     return CRITIC_BASES[cfg.critic_base]
+
+
+DOOR_FAMILIES = ("door", "mixed")
+
+
+def family_of(cfg: Config) -> TaskFamily:
+    """The task family ``cfg`` trains and evaluates on, with its reward's options."""
+    if cfg.door_progress_cap == 1.0:
+        return make(cfg.data.family)
+    if cfg.data.family not in DOOR_FAMILIES:
+        raise BadInput(f"--door-progress-cap {cfg.door_progress_cap}: the {cfg.data.family} family has no doors")
+    if not cfg.door_progress_cap > 0:
+        raise BadInput(f"--door-progress-cap {cfg.door_progress_cap}: must be > 0")
+    return make(cfg.data.family, door_progress_cap=cfg.door_progress_cap)
 
 
 class Learner:

@@ -21,9 +21,8 @@ from leafjax.cli import BadInput, require_run_dir
 from leafjax.config import Config
 from leafjax.demos import N_FOLDS, DemoError
 from leafjax.logs import TensorBoardLog
-from leafjax.meta import Learner, loss_name, select_region
+from leafjax.meta import Learner, family_of, loss_name, select_region
 from leafjax.methods import get_method
-from tasks.registry import make
 
 
 def train_folds(cfg: Config) -> list[int]:
@@ -101,7 +100,7 @@ def latest_state(learner: Learner, run_dir, cfg: Config):
 def run_params(run_dir) -> tuple[Config, MetaParams]:
     """``run_dir``'s config and the meta-learned parameters (theta, alpha, phi) of its latest checkpoint."""
     cfg = checkpoint.read_config(run_dir)
-    return cfg, latest_state(Learner(cfg, make(cfg.data.family)), run_dir, cfg)[0].params
+    return cfg, latest_state(Learner(cfg, family_of(cfg)), run_dir, cfg)[0].params
 
 
 def init_source(cfg: Config) -> Path:
@@ -205,7 +204,7 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
     """Trains one config under several seeds at once (a vmapped seed axis), one run dir each."""
     cfgs = [dataclasses.replace(cfg, seed=s) for s in seeds]
     run_dirs = [Path(d) for d in run_dirs]
-    family = make(cfg.data.family)
+    family = family_of(cfg)
     learner = Learner(cfg, family)
     train_set = training_set(learner, cfg)  # loaded and validated before anything is written
     for c, d in zip(cfgs, run_dirs):

@@ -295,7 +295,8 @@ class GripperFamily(TaskFamily):
     n_doors: int
     n_boxes: int
 
-    def __init__(self):
+    def __init__(self, door_progress_cap: float = 1.0):
+        self.door_progress_cap = float(door_progress_cap)
         mj_model = mujoco.MjModel.from_xml_string(build_scene(self.n_doors, self.n_boxes))
         super().__init__(mj_model, n_frames=N_FRAMES)
         qadr = lambda name: int(mj_model.jnt_qposadr[mj_model.joint(name).id])
@@ -463,7 +464,8 @@ class GripperFamily(TaskFamily):
 
     def reward(self, data: mjx.Data, action: jax.Array, task: GripperTask) -> jax.Array:
         """Reach the goal object (minus the distance to it, m), plus task progress: the door's
-        opening as a fraction of the success threshold (capped at 1, weight 2), or for a box, minus
+        opening as a fraction of the success threshold (capped at ``door_progress_cap``, 1 unless the
+        family was made with another, weight 2), or for a box, minus
         its distance to the goal location, plus 0.5 while it is held and PLACED_BONUS more while it is
         held within PICK_RADIUS of it (success): the distance alone pays 1 cm of precision 0.01 a
         step, which PPO's noise drowns, so pick policies lifted the box past its goal (README)."""
@@ -472,7 +474,7 @@ class GripperFamily(TaskFamily):
         def door():
             i = self._door_goal(task)
             reach = jnp.linalg.norm(self.handle_pos(data, task)[i] - pos)
-            progress = jnp.minimum(self.handle_displacement(data, task)[i] / DOOR_SUCCESS, 1.0)
+            progress = jnp.minimum(self.handle_displacement(data, task)[i] / DOOR_SUCCESS, self.door_progress_cap)
             return -reach + 2.0 * progress
 
         def box():

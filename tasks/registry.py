@@ -20,22 +20,22 @@ def _reacher() -> TaskFamily:
     return Reacher()
 
 
-def _door() -> TaskFamily:
+def _door(**options) -> TaskFamily:
     from tasks.gripper import Door
 
-    return Door()
+    return Door(**options)
 
 
-def _pick() -> TaskFamily:
+def _pick(**options) -> TaskFamily:
     from tasks.gripper import Pick
 
-    return Pick()
+    return Pick(**options)
 
 
-def _mixed() -> TaskFamily:
+def _mixed(**options) -> TaskFamily:
     from tasks.gripper import Mixed
 
-    return Mixed()
+    return Mixed(**options)
 
 
 # name -> (constructor, one-line description)
@@ -58,10 +58,11 @@ def check_name(kind: str, name: str, valid) -> None:
 
 
 @functools.cache
-def make(name: str) -> TaskFamily:
-    """The (cached, immutable) family called ``name``."""
+def make(name: str, **options) -> TaskFamily:
+    """The (cached, immutable) family called ``name``; ``options`` go to its constructor (the gripper
+    families' ``door_progress_cap``, the reward's)."""
     check_name("task family", name, FAMILIES)
-    return FAMILIES[name][0]()
+    return FAMILIES[name][0](**options)
 
 
 def family_arg(name: str) -> str:

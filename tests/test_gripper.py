@@ -8,6 +8,7 @@ batch that mixes the expert, the gesture and scripted waypoint programs; the tes
 from __future__ import annotations
 
 import copy
+import dataclasses
 import functools
 
 import jax
@@ -313,3 +314,32 @@ def test_observation_does_not_reveal_goal():
     # The program did move things, so the check is not vacuous; the rewards differ per goal.
     assert np.abs(obs[0, -1] - obs[0, 0]).max() > 0.1
     assert np.ptp(rollout.reward[leak, -1]) > 0
+
+
+def test_door_progress_cap_pays_the_opening_past_success_up_to_the_cap():
+    """The door reward's progress term, by hand: the goal handle 10 / 22 / 30 cm out pays 0.5 / 1 / 1
+    at the cap of 1 and 0.5 / 1.1 / 1.25 at 1.25 (weight 2); the reach term is the same for both."""
+    door, capped = make("door"), make("door", door_progress_cap=1.25)
+    assert door.door_progress_cap == 1.0 and capped.door_progress_cap == 1.25
+    task = dataclasses.replace(door.sample_task(jax.random.PRNGKey(0)), goal_idx=jnp.int32(1))
+    data = door.init_data(jax.random.PRNGKey(1), task)
+    radius = np.hypot(*G.HANDLE_OFFSET[:2])  # the handle's distance from its hinge axis
+    action = jnp.zeros(4)
+    for shift, extra in ((0.10, 0.0), (0.22, 0.2), (0.30, 0.5)):
+        angle = 2 * np.arcsin(shift / (2 * radius))
+        opened = data.replace(qpos=data.qpos.at[door._hinge_q[1]].set(angle))
+        assert float(door.handle_displacement(opened, task)[1]) == pytest.approx(shift, abs=1e-5)
+        gain = float(capped.reward(opened, action, task) - door.reward(opened, action, task))
+        assert gain == pytest.approx(extra, abs=1e-5), shift
+
+
+def test_door_progress_cap_is_refused_where_it_cannot_apply():
+    from leafjax.cli import BadInput
+    from leafjax.config import Config, DataConfig
+    from leafjax.meta import family_of
+
+    assert family_of(Config(data=DataConfig(family="door"), door_progress_cap=1.25)).door_progress_cap == 1.25
+    with pytest.raises(BadInput, match="no doors"):
+        family_of(Config(data=DataConfig(family="pick"), door_progress_cap=1.25))
+    with pytest.raises(BadInput, match="> 0"):
+        family_of(Config(data=DataConfig(family="door"), door_progress_cap=0.0))
