@@ -74,14 +74,12 @@ def loss_name(method: Method, cfg: Config) -> str:
     return CRITIC_BASES[cfg.critic_base]
 
 
-DOOR_FAMILIES = ("door", "mixed")
-
-
 def family_of(cfg: Config) -> TaskFamily:
     """The task family ``cfg`` trains and evaluates on, with its reward's options."""
+    family = make(cfg.data.family)
     if cfg.door_progress_cap == 1.0:
-        return make(cfg.data.family)
-    if cfg.data.family not in DOOR_FAMILIES:
+        return family
+    if not getattr(family, "n_doors", 0):
         raise BadInput(f"--door-progress-cap {cfg.door_progress_cap}: the {cfg.data.family} family has no doors")
     if not cfg.door_progress_cap > 0:
         raise BadInput(f"--door-progress-cap {cfg.door_progress_cap}: must be > 0")

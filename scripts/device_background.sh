@@ -37,6 +37,6 @@ keep=$(for d in $(find results/runs -type d -name 'seed*' 2>/dev/null); do
          find "$d" -path "$d/checkpoints" -prune -o -type f -print
          last=$(ls "$d/checkpoints" 2>/dev/null | sort -n | tail -1)
          [ -n "$last" ] && echo "$d/checkpoints/$last"
-       done; find results/runs -maxdepth 3 -name '*.json' -not -path '*seed*' 2>/dev/null)
+       done; find results/runs -name train.json -not -path '*/seed*/*' 2>/dev/null)
 tar czf - logs $keep | split -b 15M - "$OUT/bg.tgz.part-"
 ls -la "$OUT"
