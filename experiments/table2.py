@@ -49,6 +49,16 @@ DOOR_METRIC_STEP_DOWN = {"meta_lr_drop_at": 200, "meta_lr_drop": 0.1}
 # before they ran, was to train the highest as a row on all four folds and evaluate its held-out fold once.
 DOOR_METRIC_STEP_DOWN_100 = {"meta_lr_drop_at": 100, "meta_lr_drop": 0.1}
 
+# Door leaf-metric's fifth row: step100's schedule with the door reward's progress term paid to 1.25
+# times the 20 cm of success (the threshold unchanged).  experiments.door_misses found every miss of
+# the learned-metric rows pulling the right door 18-20 cm, where the reward stops paying.  A one-seed
+# CPU probe on validation fold 0 (step100's candidate seed 0, 60 more iterations at meta lr 0.001)
+# scored 171 of 200 at cap 1 and 189 at 1.25 (results/door_progress_cap_probe/).  Fixed on 2026-12-23
+# before it trained: the plan had been to train caps 1.25 and 1.5 as candidates on fold 0 first, but
+# that session's device time, after failed starts, could not hold both candidates and a row; the
+# row trains directly, chosen from fold 0 alone, and its held-out fold is evaluated once.
+DOOR_METRIC_CAP_125 = {**DOOR_METRIC_STEP_DOWN_100, "door_progress_cap": 1.25}
+
 # Pick's meta-imitation cell, the theta source of pick's LeaF rows, trained 100 iterations (2026-12-15,
 # 864 s on the 2-core CPU: all it had time for, of the preset's 600) and every pick LeaF row started from
 # those; the row says so, so that training it again gives the same source.  Its meta lr is constant, so
@@ -77,6 +87,8 @@ TABLE2 = Table(
             config={"door": DOOR_METRIC_STEP_DOWN}, variant="step200"),
         Row("LeaF, learned metric, meta lr a tenth after 100", "leaf-metric", {"door": 100},
             config={"door": DOOR_METRIC_STEP_DOWN_100}, variant="step100"),
+        Row("LeaF, learned metric, meta lr a tenth after 100, progress paid to 25 cm", "leaf-metric", {"door": 100},
+            config={"door": DOOR_METRIC_CAP_125}, variant="step100-cap125"),
     ],
 )
 
