@@ -9,7 +9,8 @@ or gesture); the one after it, door leaf-metric with PPO's early stop of the met
 last two, door leaf-metric with its meta learning rate a tenth after iteration 200, then after 100.  On
 pick the LeaF rows start theta from the meta-imitation row's run of the same seed
 (``--init-from``), as the paper did for picking, at a std of 0.05 (``PICK_LEAF``); leaf-metric's
-alpha and phi start fresh, and leaf-critic starts from that run's whole procedure (``PICK_CRITIC``).
+alpha and phi start fresh, and leaf-critic starts from that run's whole procedure (``PICK_CRITIC``), as
+pick's second leaf-metric row does, its residual's base that run's linear loss (``PICK_METRIC_LINEAR``).
 """
 
 from experiments.table import Row, Table, main
@@ -26,6 +27,14 @@ from experiments.table import Row, Table, main
 PICK_LEAF = {"init_from_log_std": False, "init_log_std": -3.0, "meta_lr": 3e-4, "meta_lr_drop_at": 430,
              "meta_lr_drop": 0.1}
 PICK_CRITIC = {"critic_base": "linear", "init_from_loss": True, **PICK_LEAF}
+
+# Pick leaf-metric's second row: PICK_CRITIC's start for the metric, its residual's base the
+# meta-imitation run's linear loss (W [mu, s*] + b, the ``metric-linear`` loss; its MLP 0 at init), so
+# that, as leaf-critic's, its first adaptation is that run's.  Fixed on 2026-12-23 before it trained,
+# with no new setting: the first row (alpha and metric fresh) picked in none of its 600 iterations'
+# training rollouts and scored 0.0, where leaf-critic from the whole procedure scored 93.0; every other
+# setting is PICK_CRITIC's.
+PICK_METRIC_LINEAR = PICK_CRITIC
 
 # Door leaf-metric's second row: PPO's early stop of the meta-updates, after the first row's seeds 0
 # and 1 collapsed near iteration 580 (README).  0.2 from its training logs, fixed before it trained:
@@ -80,6 +89,8 @@ TABLE2 = Table(
             config={"pick": PICK_LEAF}),
         Row("LeaF, learned critic", "leaf-critic", {"door": 100, "pick": 100}, init_from={"pick": "meta-imitation"},
             config={"pick": PICK_CRITIC}),
+        Row("LeaF, learned metric, from the meta-imitation run's whole procedure", "leaf-metric", {"pick": 100},
+            init_from={"pick": "meta-imitation"}, config={"pick": PICK_METRIC_LINEAR}, variant="linear"),
         Row("LeaF, learned critic, mixed demos", "leaf-critic", {"door": 100}, flaw="mixed"),
         Row("LeaF, learned metric, PPO early stop at KL 0.2", "leaf-metric", {"door": 100},
             config={"door": {"target_kl": DOOR_METRIC_TARGET_KL}}, variant="kl"),

@@ -77,7 +77,7 @@ class Config:
     init_from_loss: bool = False
     """with ``init_from``, take the source run's inner rates alpha and adaptation loss phi too, so that
     the first iterations adapt as the source did: the same loss's phi, or a meta-imitation run's
-    linear loss as the base of leaf-critic's Q (``--critic-base linear``)"""
+    linear loss as the base of leaf-critic's Q or leaf-metric's residual (``--critic-base linear``)"""
     init_from_log_std: bool = True
     """with ``init_from``, take the source run's policy log-std too; off (``--no-init-from-log-std``), the
     log-std starts at ``init_log_std`` and only the mean's weights come from the source"""
@@ -96,10 +96,11 @@ class Config:
     first_order: bool = False
     """drop second-order terms of the meta-gradient (ablation only)"""
     loss_hidden: int = 64
-    """hidden width of the learned adaptation loss (metric, critic)"""
+    """hidden width of the learned adaptation loss (metric, critic and their linear-based kinds)"""
     critic_base: str = "l2"
-    """leaf-critic's fixed part of Q_phi: l2 (|mu - a*|^2, so the loss starts as behaviour cloning) or
-    linear (DAML's linear loss |W [mu, s*] + b|^2, its W and b learned with the rest)"""
+    """the fixed part of leaf-critic's Q_phi or of leaf-metric's residual f_phi: l2 (|mu - a*|^2, resp.
+    mu - a*, so the loss starts as behaviour cloning) or linear (DAML's linear loss |W [mu, s*] + b|^2,
+    resp. W [mu, s*] + b, its W and b learned with the rest); other methods take l2 only"""
 
     # outer loop (PPO on the adapted policy)
     tasks_per_batch: int = 20

@@ -34,7 +34,7 @@ def l2_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
 
 
 class _MetricNet(nn.Module):
-    """f_phi([s*, a*, mu]) = (mu - a*) + MLP([s*, a*, mu]); the MLP's last layer starts at 0."""
+    """The learned part of f_phi: MLP([s*, a*, mu]) ``[..., out]``, its last layer starting at 0."""
 
     hidden: int
     out: int
@@ -43,7 +43,7 @@ class _MetricNet(nn.Module):
     def __call__(self, obs, actions, mu):
         x = jnp.concatenate([obs, actions, mu], -1)
         h = jnp.tanh(nn.Dense(self.hidden)(x))
-        return (mu - actions) + nn.Dense(self.out, kernel_init=nn.initializers.zeros)(h)
+        return nn.Dense(self.out, kernel_init=nn.initializers.zeros)(h)
 
 
 def metric_init(key, obs_size: int, act_size: int, hidden: int):
@@ -51,12 +51,26 @@ def metric_init(key, obs_size: int, act_size: int, hidden: int):
     return net.init(key, jnp.zeros((obs_size,)), jnp.zeros((act_size,)), jnp.zeros((act_size,)))
 
 
+def metric_linear_init(key, obs_size: int, act_size: int, hidden: int):
+    """The metric with DAML's linear residual as its fixed part (``phi["linear"]``, learned too)."""
+    key_metric, key_linear = jax.random.split(key)
+    return {**metric_init(key_metric, obs_size, act_size, hidden),
+            "linear": linear_init(key_linear, obs_size, act_size, hidden)}
+
+
 def metric_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
-    """Learned action-target loss: mean_t |f_phi([s*, a*, mu])|^2; equals ``l2`` at init."""
+    """Learned action-target loss: mean_t |f_phi(s*_t, a*_t, mu_t)|^2, f_phi = base_t + MLP_t ``[T, act]``,
+    the MLP 0 at init.
+
+    The base is mu_t - a*_t (so the loss starts as ``l2``), or DAML's linear residual
+    W [mu_t, s*_t] + b where ``phi`` holds one (``metric-linear``: it starts as ``linear`` with that
+    W and b, e.g. a meta-imitation run's learned loss, ``--init-from-loss``).
+    """
     act_size = demo.actions.shape[-1]
     hidden = phi["params"]["Dense_0"]["kernel"].shape[-1]
-    residual = _MetricNet(hidden, act_size).apply(phi, demo.obs, demo.actions, mu)
-    return masked_mean(jnp.sum(residual**2, -1), demo.mask)
+    learned = _MetricNet(hidden, act_size).apply({"params": phi["params"]}, demo.obs, demo.actions, mu)
+    base = linear_residual(phi["linear"], demo, mu) if "linear" in phi else mu - demo.actions
+    return masked_mean(jnp.sum((base + learned) ** 2, -1), demo.mask)
 
 
 class _CriticNet(nn.Module):
@@ -103,10 +117,14 @@ def linear_init(key, obs_size: int, act_size: int, hidden: int):
     return {"w": scale * jax.random.normal(key, (act_size, obs_size + act_size)), "b": jnp.zeros(act_size)}
 
 
+def linear_residual(phi, demo: Demos, mu: jax.Array) -> jax.Array:
+    """W [mu_t, s*_t] + b at each demo step, ``[T, act]``."""
+    return jnp.concatenate([mu, demo.obs], -1) @ phi["w"].T + phi["b"]
+
+
 def linear_terms(phi, demo: Demos, mu: jax.Array) -> jax.Array:
     """|W [mu_t, s*_t] + b|^2 at each demo step, ``[T]``."""
-    f = jnp.concatenate([mu, demo.obs], -1) @ phi["w"].T + phi["b"]
-    return jnp.sum(f**2, -1)
+    return jnp.sum(linear_residual(phi, demo, mu) ** 2, -1)
 
 
 def linear_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
@@ -120,6 +138,7 @@ def linear_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
 LOSSES: dict[str, AdaptationLoss] = {
     "l2": AdaptationLoss(init=lambda key, o, a, h: {}, value=l2_value, needs_actions=True),
     "metric": AdaptationLoss(init=metric_init, value=metric_value, needs_actions=True),
+    "metric-linear": AdaptationLoss(init=metric_linear_init, value=metric_value, needs_actions=True),
     "critic": AdaptationLoss(init=critic_init, value=critic_value, needs_actions=True),
     "critic-linear": AdaptationLoss(init=critic_linear_init, value=critic_value, needs_actions=True),
     "linear": AdaptationLoss(init=linear_init, value=linear_value, needs_actions=False),

@@ -61,17 +61,27 @@ def policy_layout(cfg: Config, family: TaskFamily):
     return family.slot_layout
 
 
-CRITIC_BASES = {"l2": "critic", "linear": "critic-linear"}
+CRITIC_BASES = ("l2", "linear")
+# (method's loss, base) -> the loss with that base, for the learned losses whose fixed part can be chosen
+BASED_LOSSES = {
+    ("critic", "l2"): "critic",
+    ("critic", "linear"): "critic-linear",
+    ("metric", "l2"): "metric",
+    ("metric", "linear"): "metric-linear",
+}
 
 
 def loss_name(method: Method, cfg: Config) -> str:
-    """The adaptation loss of ``method`` under ``cfg`` (a key of LOSSES): leaf-critic's by its base."""
+    """The adaptation loss of ``method`` under ``cfg`` (a key of LOSSES): leaf-critic's and leaf-metric's
+    by their base (``cfg.critic_base``)."""
     check_name("critic base", cfg.critic_base, CRITIC_BASES)
-    if method.loss != "critic":
-        if cfg.critic_base != "l2":
-            raise BadInput(f"--critic-base {cfg.critic_base}: only leaf-critic has a critic (method {method.name})")
-        return method.loss or "l2"
-    return CRITIC_BASES[cfg.critic_base]
+    loss = method.loss or "l2"
+    if (loss, cfg.critic_base) in BASED_LOSSES:
+        return BASED_LOSSES[loss, cfg.critic_base]
+    if cfg.critic_base != "l2":
+        raise BadInput(f"--critic-base {cfg.critic_base}: only leaf-critic and leaf-metric have a base to choose "
+                       f"(method {method.name})")
+    return loss
 
 
 def family_of(cfg: Config) -> TaskFamily:

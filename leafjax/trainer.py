@@ -115,12 +115,14 @@ def same_shapes(a, b) -> bool:
 
 def source_phi(source: Path, source_loss: str, loss: str, theirs, phi):
     """This run's starting phi from the source run's (``theirs``): the same loss's, or a linear loss as
-    the base of a ``critic-linear`` Q (its MLP keeps its fresh init, whose output is 0)."""
+    the base of a ``critic-linear`` Q or a ``metric-linear`` residual (its MLP keeps its fresh init, whose
+    output is 0)."""
     if source_loss == loss:
         return theirs
-    if (source_loss, loss) == ("linear", "critic-linear"):
+    if source_loss == "linear" and loss in ("critic-linear", "metric-linear"):
         return {**phi, "linear": theirs}
-    hint = " (leaf-critic takes a meta-imitation run's linear loss with --critic-base linear)" if source_loss == "linear" else ""
+    hint = (" (leaf-critic and leaf-metric take a meta-imitation run's linear loss with --critic-base linear)"
+            if source_loss == "linear" else "")
     raise BadInput(f"--init-from-loss: {source}'s adaptation loss ({source_loss}) cannot start this run's ({loss}){hint}")
 
 

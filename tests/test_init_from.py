@@ -12,7 +12,8 @@ from bench.common import start_state
 from leafjax import sharding
 from leafjax.cli import BadInput
 from leafjax.demos import Demos
-from leafjax.meta import Learner
+from leafjax.meta import Learner, loss_name
+from leafjax.methods import get_method
 from leafjax.trainer import initial_state, run_params, train
 from tasks import make
 
@@ -50,30 +51,53 @@ def test_init_from_takes_theta_and_refuses_another_shape(tiny_cfg, tmp_path):
 
 
 def check_init_from_loss(cfg, src):
-    """leaf-critic with a linear base starts as the meta-imitation source: its alpha, its linear loss
-    as Q's base, so the same adapted theta'; other pairings are refused with the reason."""
+    """leaf-critic and leaf-metric with a linear base start as the meta-imitation source: its alpha, its
+    linear loss as Q's or the residual's base, so the same adaptation loss and adapted theta'; other
+    pairings are refused with the reason."""
     family = make(cfg.data.family)
-    own = dataclasses.replace(cfg, critic_base="linear", init_from_loss=True)
-    learner = Learner(own, family)
-    params = initial_state(learner, own).params
-    for a, b in zip(jax.tree.leaves((params.alpha, params.phi["linear"])), jax.tree.leaves((src.alpha, src.phi))):
-        np.testing.assert_array_equal(a, b)
     keys = jax.random.split(jax.random.PRNGKey(7), 3)
     demos = Demos(obs=jax.random.normal(keys[0], (2, 6, family.observation_size)),
                   actions=jax.random.normal(keys[1], (2, 6, family.action_size)), mask=jnp.ones((2, 6), bool))
+    mu = jax.random.normal(keys[2], (6, family.action_size))
     source_learner = Learner(dataclasses.replace(cfg, method="meta-imitation"), family)
-    ours, theirs = learner.adapt(params, demos, cfg.inner_steps), source_learner.adapt(src, demos, cfg.inner_steps)
-    for a, b in zip(jax.tree.leaves(ours), jax.tree.leaves(theirs)):
-        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
-    assert any(not np.allclose(a, b) for a, b in zip(jax.tree.leaves(ours), jax.tree.leaves(src.theta)))
+    theirs = source_learner.adapt(src, demos, cfg.inner_steps)
+    for method in ("leaf-critic", "leaf-metric"):
+        own = dataclasses.replace(cfg, method=method, critic_base="linear", init_from_loss=True)
+        learner = Learner(own, family)
+        params = initial_state(learner, own).params
+        for a, b in zip(jax.tree.leaves((params.alpha, params.phi["linear"])), jax.tree.leaves((src.alpha, src.phi))):
+            np.testing.assert_array_equal(a, b)
+        demo = jax.tree.map(lambda x: x[0], demos)
+        np.testing.assert_allclose(learner.loss.value(params.phi, demo, mu),
+                                   source_learner.loss.value(src.phi, demo, mu), rtol=1e-6)
+        ours = learner.adapt(params, demos, cfg.inner_steps)
+        for a, b in zip(jax.tree.leaves(ours), jax.tree.leaves(theirs)):
+            np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
+        assert any(not np.allclose(a, b) for a, b in zip(jax.tree.leaves(ours), jax.tree.leaves(src.theta)))
     with pytest.raises(BadInput, match="--critic-base linear"):
         l2_base = dataclasses.replace(cfg, init_from_loss=True)
         initial_state(Learner(l2_base, family), l2_base)
     with pytest.raises(BadInput, match="needs --init-from"):
         alone = dataclasses.replace(cfg, init_from="", init_from_loss=True)
         initial_state(Learner(alone, family), alone)
-    with pytest.raises(BadInput, match="only leaf-critic"):
-        Learner(dataclasses.replace(cfg, method="leaf-metric", critic_base="linear"), family)
     with pytest.raises(BadInput, match=r"loss \(linear\) cannot start this run's \(metric\)"):
         metric = dataclasses.replace(cfg, method="leaf-metric", init_from_loss=True)
         initial_state(Learner(metric, family), metric)
+
+
+@pytest.mark.parametrize("method", ["leaf-l2", "bc-few", "meta-imitation"])
+def test_critic_base_linear_needs_a_learned_base(tiny_cfg, method):
+    """--critic-base linear chooses the base of leaf-critic's Q or leaf-metric's residual; a method
+    with neither is refused."""
+    cfg = dataclasses.replace(tiny_cfg, method=method, critic_base="linear")
+    with pytest.raises(BadInput, match="only leaf-critic and leaf-metric"):
+        Learner(cfg, make(cfg.data.family))
+
+
+@pytest.mark.parametrize(("method", "base", "loss"), [
+    ("leaf-critic", "l2", "critic"), ("leaf-critic", "linear", "critic-linear"),
+    ("leaf-metric", "l2", "metric"), ("leaf-metric", "linear", "metric-linear"),
+    ("leaf-l2", "l2", "l2"), ("bc-few", "l2", "l2"), ("meta-imitation", "l2", "linear"),
+])
+def test_loss_name_by_method_and_base(tiny_cfg, method, base, loss):
+    assert loss_name(get_method(method), dataclasses.replace(tiny_cfg, method=method, critic_base=base)) == loss

@@ -1,4 +1,5 @@
-"""The adaptation losses: the learned ones start as L2, and the inner step carries phi's gradient."""
+"""The adaptation losses: the learned ones start as L2 (or as their linear base), and the inner step
+carries phi's gradient."""
 
 import jax
 import jax.numpy as jnp
@@ -37,21 +38,43 @@ def test_learned_losses_equal_l2_at_init(name):
     np.testing.assert_allclose(LOSSES[name].value(phi, d, mu), l2_value({}, d, mu), rtol=1e-6)
 
 
-def test_critic_linear_equals_its_linear_base_at_init():
-    """critic-linear's Q is DAML's linear loss (its W, b) plus an MLP that starts at 0: the loss, by
-    hand, of a given W and b."""
+@pytest.mark.parametrize("name", ["critic-linear", "metric-linear"])
+def test_linear_based_losses_equal_their_linear_base_at_init(name):
+    """critic-linear's Q and metric-linear's residual are DAML's linear loss (its W, b) plus an MLP that
+    starts at 0: the loss, by hand, of a given W and b."""
     d = demo(jax.random.PRNGKey(0))
     mu = jax.random.normal(jax.random.PRNGKey(1), (T, ACT))
-    phi = LOSSES["critic-linear"].init(jax.random.PRNGKey(2), OBS, ACT, 8)
+    phi = LOSSES[name].init(jax.random.PRNGKey(2), OBS, ACT, 8)
     w = jax.random.normal(jax.random.PRNGKey(3), (ACT, ACT + OBS))
     phi = {**phi, "linear": {"w": w, "b": jnp.array([0.5, -1.0])}}
     f = np.concatenate([mu, d.obs], -1) @ np.asarray(w).T + np.array([0.5, -1.0])
     by_hand = np.sum(f[:4] ** 2) / 4  # the 4 valid steps
-    np.testing.assert_allclose(LOSSES["critic-linear"].value(phi, d, mu), by_hand, rtol=1e-5)
+    np.testing.assert_allclose(LOSSES[name].value(phi, d, mu), by_hand, rtol=1e-5)
     np.testing.assert_allclose(LOSSES["linear"].value(phi["linear"], d, mu), by_hand, rtol=1e-5)
 
 
-@pytest.mark.parametrize("name", ["metric", "critic", "critic-linear", "linear"])
+def test_metric_linear_by_hand():
+    """Once its MLP's last layer is off 0, metric-linear is mean_t |W [mu_t, s*_t] + b + MLP_t|^2 over the
+    valid steps, MLP_t = tanh([s*_t, a*_t, mu_t] K0 + b0) K1 + b1; its MLP is metric's (same layout)."""
+    d = demo(jax.random.PRNGKey(0)).replace(mask=jnp.array([True, False, True, True, False, True]))
+    mu = jax.random.normal(jax.random.PRNGKey(1), (T, ACT))
+    phi = LOSSES["metric-linear"].init(jax.random.PRNGKey(2), OBS, ACT, 3)
+    assert jax.tree.map(jnp.shape, phi["params"]) == jax.tree.map(jnp.shape, LOSSES["metric"].init(
+        jax.random.PRNGKey(2), OBS, ACT, 3)["params"])
+    w = np.array([[1.0, 0.0, 0.5, 0.0, 0.0, -1.0, 0.0], [0.0, -2.0, 0.0, 0.25, 0.0, 0.0, 1.0]])
+    b, k1, b1 = np.array([0.5, -1.0]), np.array([[1.0, -1.0], [0.5, 0.0], [0.0, 2.0]]), np.array([0.1, -0.2])
+    phi = {"params": {**phi["params"], "Dense_1": {"kernel": jnp.array(k1), "bias": jnp.array(b1)}},
+           "linear": {"w": jnp.array(w), "b": jnp.array(b)}}
+    k0, b0 = (np.asarray(phi["params"]["Dense_0"][n]) for n in ("kernel", "bias"))
+    obs, act, mu_np = np.asarray(d.obs), np.asarray(d.actions), np.asarray(mu)
+    mlp = np.tanh(np.concatenate([obs, act, mu_np], -1) @ k0 + b0) @ k1 + b1
+    f = np.concatenate([mu_np, obs], -1) @ w.T + b + mlp
+    by_hand = np.sum(f[[0, 2, 3, 5]] ** 2) / 4  # the 4 valid steps
+    np.testing.assert_allclose(LOSSES["metric-linear"].value(phi, d, mu), by_hand, rtol=1e-5)
+    assert not np.isclose(by_hand, LOSSES["linear"].value(phi["linear"], d, mu), rtol=1e-3)
+
+
+@pytest.mark.parametrize("name", ["metric", "metric-linear", "critic", "critic-linear", "linear"])
 def test_adapted_policy_depends_on_phi(name):
     """d theta' / d phi != 0: the learned loss shapes the inner step (second order)."""
     hidden = (8,)
