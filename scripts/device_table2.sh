@@ -3,8 +3,10 @@
 #   BUDGET=560 FAMILY=door ROWS="leaf-metric+kl" bash scripts/device_table2.sh
 # Each row resumes its run dirs under results/runs (a warm machine keeps them) or starts fresh, trains
 # within what is left of BUDGET seconds, and its run dirs come back as $OUT/FAMILY_ROW.tgz (16 MiB a
-# file).  COPY="meta-imitation" first copies those rows' shipped checkpoints/ under results/runs (the
-# theta source of pick's LeaF rows; or a row to resume from its shipped state).
+# file), written every minute of the training too (`snapshot`), so that a call killed at its limit still
+# brings back its last minute's checkpoints.  COPY="meta-imitation" first copies those rows' shipped
+# checkpoints/ under results/runs (the theta source of pick's LeaF rows; or a row to resume from its
+# shipped state).
 source scripts/device_lib.sh
 FAMILY=${FAMILY:-door}
 mkdir -p results/runs/table2/$FAMILY
@@ -12,9 +14,13 @@ for row in ${COPY:-}; do
   [ -d results/runs/table2/$FAMILY/$row ] || cp -r checkpoints/table2/$FAMILY/$row results/runs/table2/$FAMILY/ || exit 1
 done
 for row in $ROWS; do
+  tgz="${FAMILY}_${row//+/_}.tgz" ran=1
+  snapshot 60 "$tgz" results/runs/table2/$FAMILY/$row & snap=$!
   capped ${FAMILY}_rows.log 60 $row python -m experiments.table2 --stage train --families $FAMILY --rows $row --quiet \
-    || break
+    || ran=0
+  kill $snap; wait $snap 2>/dev/null; rm -f "$OUT/$tgz.part"
+  [ $ran = 1 ] || break
   for d in results/runs/table2/$FAMILY/$row/seed*; do echo "$d $(tail -n 1 $d/metrics.csv | cut -d, -f1-2)"; done
-  tar czf "$OUT/${FAMILY}_${row//+/_}.tgz" results/runs/table2/$FAMILY/$row
+  tar czf "$OUT/$tgz" results/runs/table2/$FAMILY/$row
 done
 ls -la $OUT
