@@ -1,7 +1,9 @@
 # Packs what a lent-GPU call should carry besides the wheels (../shared/GPU.md), under the 64 MiB limit:
 #   bash scripts/device_pack.sh [DATASET_DIR ...]      e.g. data/door-gesture-4533775e1b
-# 1. Strips what the project never loads from the wheels in .whl/: mujoco-mjx's test models (6.5 MB)
-#    and mujoco's experimental viewer, mujoco/experimental (studio, imgui: 16 MB compressed).
+# 1. Strips what the project never loads from the wheels in .whl/: mujoco-mjx's test models (6.5 MB),
+#    mujoco's experimental viewer, mujoco/experimental (studio, imgui: 16 MB compressed), and its
+#    Filament renderer, interactive viewer and C headers (2.5 MB compressed: mujoco/_render_filament*,
+#    which only mujoco.mjrf loads; mujoco/_simulate* and viewer.py; mujoco/include/).
 # 2. Packs each dataset folder into .gpu/<name>.tar.xz (a door or pick dataset: 58 MB -> 15-20 MB);
 #    scripts/device_env.sh unpacks them there, so a call need not spend minutes recording demos.
 # Then name ".whl" and ".gpu" in the call's carry (both git-ignored: .git/info/exclude).
@@ -31,7 +33,9 @@ PY
     done
 }
 strip ".whl/mujoco_mjx-*.whl" mujoco/mjx/test_data/
-strip ".whl/mujoco-*.whl" mujoco/experimental/
+for prefix in mujoco/experimental/ mujoco/_render_filament mujoco/_simulate mujoco/viewer.py mujoco/include/; do
+    strip ".whl/mujoco-*.whl" "$prefix"
+done
 for d in "$@"; do
     [ -f "$d/metadata.json" ] || { echo "error: $d is not a dataset folder (no metadata.json)" >&2; exit 2; }
     tar cf - "$d" | xz -9e -T2 > ".gpu/$(basename "$d").tar.xz"
