@@ -51,13 +51,6 @@ def metric_init(key, obs_size: int, act_size: int, hidden: int):
     return net.init(key, jnp.zeros((obs_size,)), jnp.zeros((act_size,)), jnp.zeros((act_size,)))
 
 
-def metric_linear_init(key, obs_size: int, act_size: int, hidden: int):
-    """The metric with DAML's linear residual as its fixed part (``phi["linear"]``, learned too)."""
-    key_metric, key_linear = jax.random.split(key)
-    return {**metric_init(key_metric, obs_size, act_size, hidden),
-            "linear": linear_init(key_linear, obs_size, act_size, hidden)}
-
-
 def metric_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
     """Learned action-target loss: mean_t |f_phi(s*_t, a*_t, mu_t)|^2, f_phi = base_t + MLP_t ``[T, act]``,
     the MLP 0 at init.
@@ -88,13 +81,6 @@ class _CriticNet(nn.Module):
 
 def critic_init(key, obs_size: int, act_size: int, hidden: int):
     return _CriticNet(hidden).init(key, jnp.zeros((obs_size,)), jnp.zeros((act_size,)), jnp.zeros((act_size,)))
-
-
-def critic_linear_init(key, obs_size: int, act_size: int, hidden: int):
-    """The critic with DAML's linear loss as its fixed part (``phi["linear"]``, learned too)."""
-    key_critic, key_linear = jax.random.split(key)
-    return {**critic_init(key_critic, obs_size, act_size, hidden),
-            "linear": linear_init(key_linear, obs_size, act_size, hidden)}
 
 
 def critic_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
@@ -135,11 +121,22 @@ def linear_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
     return masked_mean(linear_terms(phi, demo, mu), demo.mask)
 
 
+def with_linear_base(init: Callable) -> Callable:
+    """``init`` of a learned loss whose fixed part is DAML's linear loss (``phi["linear"]``, learned too):
+    ``critic-linear``'s Q, ``metric-linear``'s residual; the values read ``"linear" in phi``."""
+
+    def init_based(key, obs_size: int, act_size: int, hidden: int):
+        key_net, key_linear = jax.random.split(key)
+        return {**init(key_net, obs_size, act_size, hidden), "linear": linear_init(key_linear, obs_size, act_size, hidden)}
+
+    return init_based
+
+
 LOSSES: dict[str, AdaptationLoss] = {
     "l2": AdaptationLoss(init=lambda key, o, a, h: {}, value=l2_value, needs_actions=True),
     "metric": AdaptationLoss(init=metric_init, value=metric_value, needs_actions=True),
-    "metric-linear": AdaptationLoss(init=metric_linear_init, value=metric_value, needs_actions=True),
+    "metric-linear": AdaptationLoss(init=with_linear_base(metric_init), value=metric_value, needs_actions=True),
     "critic": AdaptationLoss(init=critic_init, value=critic_value, needs_actions=True),
-    "critic-linear": AdaptationLoss(init=critic_linear_init, value=critic_value, needs_actions=True),
+    "critic-linear": AdaptationLoss(init=with_linear_base(critic_init), value=critic_value, needs_actions=True),
     "linear": AdaptationLoss(init=linear_init, value=linear_value, needs_actions=False),
 }

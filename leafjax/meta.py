@@ -61,7 +61,6 @@ def policy_layout(cfg: Config, family: TaskFamily):
     return family.slot_layout
 
 
-CRITIC_BASES = ("l2", "linear")
 # (method's loss, base) -> the loss with that base, for the learned losses whose fixed part can be chosen
 BASED_LOSSES = {
     ("critic", "l2"): "critic",
@@ -69,6 +68,7 @@ BASED_LOSSES = {
     ("metric", "l2"): "metric",
     ("metric", "linear"): "metric-linear",
 }
+CRITIC_BASES = sorted({base for _, base in BASED_LOSSES})
 
 
 def loss_name(method: Method, cfg: Config) -> str:

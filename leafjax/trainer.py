@@ -119,7 +119,7 @@ def source_phi(source: Path, source_loss: str, loss: str, theirs, phi):
     output is 0)."""
     if source_loss == loss:
         return theirs
-    if source_loss == "linear" and loss in ("critic-linear", "metric-linear"):
+    if source_loss == "linear" and "linear" in phi:  # this loss has a linear base (losses.with_linear_base)
         return {**phi, "linear": theirs}
     hint = (" (leaf-critic and leaf-metric take a meta-imitation run's linear loss with --critic-base linear)"
             if source_loss == "linear" else "")
