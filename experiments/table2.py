@@ -66,7 +66,19 @@ DOOR_METRIC_STEP_DOWN_100 = {"meta_lr_drop_at": 100, "meta_lr_drop": 0.1}
 # before it trained: the plan had been to train caps 1.25 and 1.5 as candidates on fold 0 first, but
 # that session's device time, after failed starts, could not hold both candidates and a row; the
 # row trains directly, chosen from fold 0 alone, and its held-out fold is evaluated once.
-DOOR_METRIC_CAP_125 = {**DOOR_METRIC_STEP_DOWN_100, "door_progress_cap": 1.25}
+DOOR_PROGRESS_CAP_125 = {"door_progress_cap": 1.25}
+DOOR_METRIC_CAP_125 = {**DOOR_METRIC_STEP_DOWN_100, **DOOR_PROGRESS_CAP_125}
+
+# Door leaf-critic with mixed demos, second row: the door reward's progress term paid to 1.25 x 20 cm
+# (the success line unchanged), its schedule the first row's.  Fixed on 2026-12-23 before it trained,
+# from the first row's shipped checkpoints on fold 0, one of their training folds (the held-out fold
+# not looked at again; ``python -m experiments.door_misses checkpoints/table2/door/leaf-critic+mixed/seedS
+# --fold 0``): of 600 episodes 541 succeeded, 49 pulled the right handle short of 20 cm and 10 reached it
+# without pulling; the short pulls' 90th percentile was 19.8-20.5 cm, where the reward stops paying, as
+# in the metric rows' misses.  Its training success had levelled at 0.83-0.89 from iteration 301 with no
+# collapse, so the meta lr's step down of the metric rows is not taken.  One row, no candidates: the
+# session's device time held one call.
+DOOR_MIXED_CAP_125 = DOOR_PROGRESS_CAP_125
 
 # Pick's meta-imitation cell, the theta source of pick's LeaF rows, trained 100 iterations (2026-12-15,
 # 864 s on the 2-core CPU: all it had time for, of the preset's 600) and every pick LeaF row started from
@@ -92,6 +104,8 @@ TABLE2 = Table(
         Row("LeaF, learned metric, from the meta-imitation run's whole procedure", "leaf-metric", {"pick": 100},
             init_from={"pick": "meta-imitation"}, config={"pick": PICK_METRIC_LINEAR}, variant="linear"),
         Row("LeaF, learned critic, mixed demos", "leaf-critic", {"door": 100}, flaw="mixed"),
+        Row("LeaF, learned critic, mixed demos, progress paid to 25 cm", "leaf-critic", {"door": 100}, flaw="mixed",
+            config={"door": DOOR_MIXED_CAP_125}, variant="cap125"),
         Row("LeaF, learned metric, PPO early stop at KL 0.2", "leaf-metric", {"door": 100},
             config={"door": {"target_kl": DOOR_METRIC_TARGET_KL}}, variant="kl"),
         Row("LeaF, learned metric, meta lr a tenth after 200", "leaf-metric", {"door": 100},
