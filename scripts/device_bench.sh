@@ -1,4 +1,4 @@
-# One lent-GPU call re-measuring issue #6's bounds on the current code, run with carry [".whl"]:
+# One lent-GPU call re-measuring issue #6's bounds on the current code, run with carry [".gpu/site.tar.xz"] (scripts/device_pack.sh):
 #   BUDGET=560 bash scripts/device_bench.sh
 # point_nav-biased's time to success (<= 60 s), the rollout / raw MJX ratio (>= 0.8), the meta-iteration
 # against plain PPO (<= 1.5x), then the task-batch and n_meta sweeps, each capped by what is left of

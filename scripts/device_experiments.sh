@@ -1,4 +1,4 @@
-# One lent-GPU call of whole experiment commands (`python -m experiments.NAME ...`), run with carry [".whl"]:
+# One lent-GPU call of whole experiment commands (`python -m experiments.NAME ...`), run with carry [".gpu/site.tar.xz"] (scripts/device_pack.sh):
 #   BUDGET=580 RUNS="table1,--families,reacher,--rows,leaf-metric fig4_bias" bash scripts/device_experiments.sh
 # Each run is an experiment and its flags, commas for spaces, capped by what is left of BUDGET seconds and
 # skipped with 60 s or less left; its log says when it started and stopped (the command's wall time on the

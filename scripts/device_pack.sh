@@ -4,9 +4,13 @@
 #    mujoco's experimental viewer, mujoco/experimental (studio, imgui: 16 MB compressed), and its
 #    Filament renderer, interactive viewer and C headers (2.5 MB compressed: mujoco/_render_filament*,
 #    which only mujoco.mjrf loads; mujoco/_simulate* and viewer.py; mujoco/include/).
-# 2. Packs each dataset folder into .gpu/<name>.tar.xz (a door or pick dataset: 58 MB -> 15-20 MB);
+# 2. Unpacks the stripped wheels, less their tests (*_test.py, testdata/), into .gpu/site.tar.xz (xz of
+#    the installed files: 10.9 MB of wheels -> 6.0 MB), which scripts/device_env.sh unpacks as /tmp/site
+#    in place of installing the wheels, so a call carries [".gpu/site.tar.xz"] and not ".whl".
+# 3. Packs each dataset folder into .gpu/<name>.tar.xz (a door or pick dataset: 58 MB -> 15-20 MB);
 #    scripts/device_env.sh unpacks them there, so a call need not spend minutes recording demos.
-# Then name ".whl" and ".gpu" in the call's carry (both git-ignored: .git/info/exclude).
+# Then name ".gpu/site.tar.xz" (and a dataset's .gpu/NAME.tar.xz) in the call's carry (.gpu is
+# git-ignored: .git/info/exclude); ".whl" still works in its place, 4.9 MB more.
 set -euo pipefail
 mkdir -p .gpu
 strip() {  # strip WHEEL_GLOB PREFIX: drops the wheel's files under PREFIX (and their RECORD lines)
@@ -36,8 +40,13 @@ strip ".whl/mujoco_mjx-*.whl" mujoco/mjx/test_data/
 for prefix in mujoco/experimental/ mujoco/_render_filament mujoco/_simulate mujoco/viewer.py mujoco/include/; do
     strip ".whl/mujoco-*.whl" "$prefix"
 done
+site=$(mktemp -d)
+for whl in .whl/*.whl; do python3 -m zipfile -e "$whl" "$site/site"; done
+find "$site/site" -name '*_test.py' -delete
+find "$site/site" -type d \( -name testdata -o -name test_data -o -name __pycache__ \) -prune -exec rm -rf {} +
+tar cf - -C "$site" site | xz -9e -T2 > .gpu/site.tar.xz && rm -rf "$site"
 for d in "$@"; do
     [ -f "$d/metadata.json" ] || { echo "error: $d is not a dataset folder (no metadata.json)" >&2; exit 2; }
     tar cf - "$d" | xz -9e -T2 > ".gpu/$(basename "$d").tar.xz"
 done
-du -ch .whl/* .gpu/*.tar.xz 2>/dev/null | tail -n 1
+du -ch .gpu/*.tar.xz 2>/dev/null | tail -n 1

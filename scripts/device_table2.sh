@@ -1,4 +1,4 @@
-# One lent-GPU call of Table 2's training, run with carry [".whl", ".gpu/<family's dataset>.tar.xz"]
+# One lent-GPU call of Table 2's training, run with carry [".gpu/site.tar.xz"] (and the family's dataset, ".gpu/NAME.tar.xz", where the tree leaves room)
 # (packed by scripts/device_pack.sh; without it the call records the dataset, ~50 s):
 #   BUDGET=560 FAMILY=door ROWS="leaf-metric+kl" bash scripts/device_table2.sh
 # Each row resumes its run dirs under results/runs (a warm machine keeps them) or starts fresh, trains

@@ -1,4 +1,4 @@
-# One lent-GPU call of times to success (bench/time_to_success.py), run with carry [".whl"] (and a
+# One lent-GPU call of times to success (bench/time_to_success.py), run with carry [".gpu/site.tar.xz"] (scripts/device_pack.sh) (and a
 # dataset packed by scripts/device_pack.sh, if it fits: then that run finds it instead of recording it):
 #   BUDGET=560 RUNS="pick-gesture,--row,leaf-critic,--eval-every,25 reacher-biased" bash scripts/device_tts.sh
 # Each run is a preset and its flags, commas for spaces; it is capped by what is left of BUDGET seconds

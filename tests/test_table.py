@@ -151,6 +151,10 @@ def test_a_variant_row_has_its_own_key_run_dir_and_config():
     step = table.cell_config(TABLE2, "door", TABLE2.row("leaf-metric+step200"), None)  # the third: only the step-down
     assert table.config_changes(step, table.cell_config(TABLE2, "door", plain, None)) == ["meta_lr_drop", "meta_lr_drop_at"]
     assert (step.meta_lr_drop_at, step.meta_lr_drop) == (200, 0.1)
+    mixed, capped = (table.cell_config(TABLE2, "door", TABLE2.row(k), None)
+                     for k in ("leaf-critic+mixed", "leaf-critic+mixed+cap125"))  # only the reward's cap differs
+    assert table.config_changes(capped, mixed) == ["door_progress_cap"] and capped.door_progress_cap == 1.25
+    assert capped.data == mixed.data and capped.data.flaw == "mixed"  # so both rows use one dataset
 
 
 def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch):
