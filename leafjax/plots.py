@@ -3,6 +3,9 @@
 - :func:`learning_curve`: ``RUN_DIR/learning_curve.png`` from its ``metrics.csv``: meta-training
   success before and after adaptation against the iteration and against wall time.  ``train.py``
   writes it at the end of every run.
+- ``--window-means N`` and ``--summary COLUMN FIRST LAST`` print a run's training success per N
+  iterations, or one column's total, median, first, least and largest over a stretch of iterations,
+  in place of the curve: the figures README quotes from a run's ``metrics.csv``.
 - :func:`table_bars`: ``results/NAME.png`` of a paper table (``experiments.table``; Table 1, Table 2),
   the paper's and our success of every row, with the 95% interval of the pooled held-out episodes.
   The table runners write it after every measured row.
@@ -14,6 +17,7 @@ import argparse
 import csv
 import json
 import math
+import statistics
 from pathlib import Path
 
 CURVES = (("train_success", "after adaptation (sampled actions)"), ("pre_success", "before adaptation (θ alone)"))
@@ -110,6 +114,19 @@ def table_bars(payload: dict, out, title: str | None = None) -> Path:
     return Path(out)
 
 
+def column_summary(metrics: dict[str, list[float]], column: str, first: int, last: int) -> dict[str, float]:
+    """``column`` over iterations ``first``..``last`` of a run's metrics (``read_metrics``): its total,
+    median, first value, least and largest (e.g. ``iteration_s``: a stretch's wall time, its median
+    iteration and the first, with its compile)."""
+    if column not in metrics:
+        raise SystemExit(f"error: no column {column!r} in metrics.csv (columns: {', '.join(metrics)})")
+    values = [v for i, v in zip(metrics["iteration"], metrics[column]) if first <= i <= last]
+    if not values:
+        raise SystemExit(f"error: no iteration in {first}..{last}")
+    return {"total": sum(values), "median": statistics.median(values), "first": values[0],
+            "min": min(values), "max": max(values)}
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run_dirs", nargs="*", type=Path, help="run directories: write each one's learning_curve.png")
@@ -117,9 +134,16 @@ def main(argv=None) -> None:
                    help="write a paper table's bar chart beside its JSON (results/table1.json -> results/table1.png)")
     p.add_argument("--window-means", type=int, default=None, metavar="N",
                    help="print each run's mean train_success per N iterations instead of drawing its curve")
+    p.add_argument("--summary", nargs=3, default=None, metavar=("COLUMN", "FIRST", "LAST"),
+                   help="print each run's COLUMN of metrics.csv over iterations FIRST..LAST (total, median, "
+                        "first, min, max) instead of drawing its curve, e.g. iteration_s 1 600")
     args = p.parse_args(argv)
     for d in args.run_dirs:
-        if args.window_means:
+        if args.summary:
+            column, first, last = args.summary
+            stats = column_summary(read_metrics(d / "metrics.csv"), column, int(first), int(last))
+            print(d, column, f"{first}-{last}", " ".join(f"{k} {v:.4g}" for k, v in stats.items()))
+        elif args.window_means:
             means = window_means(read_metrics(d / "metrics.csv")["train_success"], args.window_means)
             print(d, " ".join(f"{i * args.window_means}:{m:.3f}" for i, m in enumerate(means)))
         else:

@@ -21,6 +21,6 @@ for row in $ROWS; do
   kill $snap; wait $snap 2>/dev/null; rm -f "$OUT/$tgz.part"
   [ $ran = 1 ] || break
   for d in results/runs/table2/$FAMILY/$row/seed*; do echo "$d $(tail -n 1 $d/metrics.csv | cut -d, -f1-2)"; done
-  tar czf "$OUT/$tgz" results/runs/table2/$FAMILY/$row
+  tar_out "$tgz" results/runs/table2/$FAMILY/$row
 done
 ls -la $OUT

@@ -47,3 +47,16 @@ def test_window_means_by_hand():
     from leafjax.plots import window_means
 
     assert window_means([1.0, 3.0, 2.0, 4.0, 9.0], 2) == [2.0, 3.0, 9.0]
+
+
+def test_column_summary_by_hand():
+    """A column over iterations 2..4 of five: total, median, first, least and largest of 5, 1, 3."""
+    from leafjax.plots import column_summary
+
+    metrics = {"iteration": [1.0, 2.0, 3.0, 4.0, 5.0], "iteration_s": [60.0, 5.0, 1.0, 3.0, 2.0]}
+    assert column_summary(metrics, "iteration_s", 2, 4) == {"total": 9.0, "median": 3.0, "first": 5.0, "min": 1.0,
+                                                            "max": 5.0}
+    with pytest.raises(SystemExit, match="no column 'kl'"):
+        column_summary(metrics, "kl", 1, 5)
+    with pytest.raises(SystemExit, match="no iteration in 7..9"):
+        column_summary(metrics, "iteration_s", 7, 9)
