@@ -36,6 +36,16 @@ PICK_CRITIC = {"critic_base": "linear", "init_from_loss": True, **PICK_LEAF}
 # setting is PICK_CRITIC's.
 PICK_METRIC_LINEAR = PICK_CRITIC
 
+# Pick leaf-metric's third row: PICK_METRIC_LINEAR's start, its meta lr's step down moved from 430 to
+# 600 and 200 iterations after it (800 in all).  Fixed on 2026-12-23 before it trained, from the second
+# row's training logs alone (train_success in its shipped metrics.csv, per 100 iterations; no held-out
+# episode chosen from): seeds 1 and 2, which started lower (0.27 and 0.39 over 1-100, against seed 0's
+# 0.53), were still rising when the meta lr fell a tenth at 430 (0.82 -> 0.90 and 0.87 -> 0.92 from
+# 330-430 to 430-530) and were flat after it (0.908 and 0.915 over 501-600), where seed 0, ahead, rose
+# on to the end (0.954 over 501-600).  The step down is kept, later, as reacher's preset steps down at its
+# plateau.  Every other setting is PICK_METRIC_LINEAR's.
+PICK_METRIC_LINEAR_LONG = {**PICK_METRIC_LINEAR, "iterations": 800, "meta_lr_drop_at": 600}
+
 # Door leaf-metric's second row: PPO's early stop of the meta-updates, after the first row's seeds 0
 # and 1 collapsed near iteration 580 (README).  0.2 from its training logs, fixed before it trained:
 # above the last-update KL of 99% of the stable mixed-demos row's iterations (0.12-0.13), below the
@@ -80,6 +90,15 @@ DOOR_METRIC_CAP_125 = {**DOOR_METRIC_STEP_DOWN_100, **DOOR_PROGRESS_CAP_125}
 # session's device time held one call.
 DOOR_MIXED_CAP_125 = DOOR_PROGRESS_CAP_125
 
+# Door leaf-critic with mixed demos, third row: the second's cap with door leaf-metric's step down of the
+# meta lr at 100 (DOOR_METRIC_STEP_DOWN_100).  Fixed on 2026-12-23 before it trained, from the second row's
+# training logs and its shipped checkpoints on fold 0, one of their training folds (no held-out episode
+# chosen from; results/door_mixed_cap125/fold0_misses.txt): its training success levelled from iteration 101
+# (0.91-0.93 over 101-200, 0.93-0.95 over 501-600), the plateau at which the metric rows and reacher's preset
+# step down; on fold 0 its seeds opened 191, 190 and 192 of 200, and the misses' largest displacements
+# spread from under 1 cm to 26 cm (some past 20 cm and back), so no cap is taken from them.
+DOOR_MIXED_CAP_125_STEP_DOWN_100 = {**DOOR_MIXED_CAP_125, **DOOR_METRIC_STEP_DOWN_100}
+
 # Pick's meta-imitation cell, the theta source of pick's LeaF rows, trained 100 iterations (2026-12-15,
 # 864 s on the 2-core CPU: all it had time for, of the preset's 600) and every pick LeaF row started from
 # those; the row says so, so that training it again gives the same source.  Its meta lr is constant, so
@@ -103,9 +122,14 @@ TABLE2 = Table(
             config={"pick": PICK_CRITIC}),
         Row("LeaF, learned metric, from the meta-imitation run's whole procedure", "leaf-metric", {"pick": 100},
             init_from={"pick": "meta-imitation"}, config={"pick": PICK_METRIC_LINEAR}, variant="linear"),
+        Row("LeaF, learned metric, from the meta-imitation run's whole procedure, meta lr a tenth after 600 of 800",
+            "leaf-metric", {"pick": 100}, init_from={"pick": "meta-imitation"}, config={"pick": PICK_METRIC_LINEAR_LONG},
+            variant="linear-long"),
         Row("LeaF, learned critic, mixed demos", "leaf-critic", {"door": 100}, flaw="mixed"),
         Row("LeaF, learned critic, mixed demos, progress paid to 25 cm", "leaf-critic", {"door": 100}, flaw="mixed",
             config={"door": DOOR_MIXED_CAP_125}, variant="cap125"),
+        Row("LeaF, learned critic, mixed demos, progress paid to 25 cm, meta lr a tenth after 100", "leaf-critic",
+            {"door": 100}, flaw="mixed", config={"door": DOOR_MIXED_CAP_125_STEP_DOWN_100}, variant="cap125-step100"),
         Row("LeaF, learned metric, PPO early stop at KL 0.2", "leaf-metric", {"door": 100},
             config={"door": {"target_kl": DOOR_METRIC_TARGET_KL}}, variant="kl"),
         Row("LeaF, learned metric, meta lr a tenth after 200", "leaf-metric", {"door": 100},

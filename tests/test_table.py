@@ -155,6 +155,14 @@ def test_a_variant_row_has_its_own_key_run_dir_and_config():
                      for k in ("leaf-critic+mixed", "leaf-critic+mixed+cap125"))  # only the reward's cap differs
     assert table.config_changes(capped, mixed) == ["door_progress_cap"] and capped.door_progress_cap == 1.25
     assert capped.data == mixed.data and capped.data.flaw == "mixed"  # so both rows use one dataset
+    linear, long = (table.cell_config(TABLE2, "pick", TABLE2.row(k), None)
+                    for k in ("leaf-metric+linear", "leaf-metric+linear-long"))  # only the schedule's length differs
+    assert table.config_changes(long, linear) == ["iterations", "meta_lr_drop_at"]
+    assert (linear.iterations, linear.meta_lr_drop_at, long.iterations, long.meta_lr_drop_at) == (600, 430, 800, 600)
+    assert long.data == linear.data and long.init_from == linear.init_from  # one dataset, one theta source
+    stepped = table.cell_config(TABLE2, "door", TABLE2.row("leaf-critic+mixed+cap125-step100"), None)
+    assert table.config_changes(stepped, capped) == ["meta_lr_drop", "meta_lr_drop_at"] and stepped.data == mixed.data
+    assert (stepped.meta_lr_drop_at, stepped.meta_lr_drop, stepped.door_progress_cap) == (100, 0.1, 1.25)
 
 
 def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch):
