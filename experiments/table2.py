@@ -44,7 +44,13 @@ PICK_METRIC_LINEAR = PICK_CRITIC
 # 330-430 to 430-530) and were flat after it (0.908 and 0.915 over 501-600), where seed 0, ahead, rose
 # on to the end (0.954 over 501-600).  The step down is kept, later, as reacher's preset steps down at its
 # plateau.  Every other setting is PICK_METRIC_LINEAR's.
-PICK_METRIC_LINEAR_LONG = {**PICK_METRIC_LINEAR, "iterations": 800, "meta_lr_drop_at": 600}
+PICK_LONG = {"iterations": 800, "meta_lr_drop_at": 600}
+PICK_METRIC_LINEAR_LONG = {**PICK_METRIC_LINEAR, **PICK_LONG}
+
+# Pick leaf-critic's second row: PICK_LONG's schedule, fixed on 2026-12-23 before it trained, from the first
+# row's training logs alone: seed 1 rose over 401-500 and 501-600 (0.853, then 0.881) after the step down at
+# 430, and seed 2 to 0.913 at 501-600, under seed 0's 0.951.  Every other setting is PICK_CRITIC's.
+PICK_CRITIC_LONG = {**PICK_CRITIC, **PICK_LONG}
 
 # Door leaf-metric's second row: PPO's early stop of the meta-updates, after the first row's seeds 0
 # and 1 collapsed near iteration 580 (README).  0.2 from its training logs, fixed before it trained:
@@ -125,6 +131,8 @@ TABLE2 = Table(
         Row("LeaF, learned metric, from the meta-imitation run's whole procedure, meta lr a tenth after 600 of 800",
             "leaf-metric", {"pick": 100}, init_from={"pick": "meta-imitation"}, config={"pick": PICK_METRIC_LINEAR_LONG},
             variant="linear-long"),
+        Row("LeaF, learned critic, meta lr a tenth after 600 of 800", "leaf-critic", {"pick": 100},
+            init_from={"pick": "meta-imitation"}, config={"pick": PICK_CRITIC_LONG}, variant="long"),
         Row("LeaF, learned critic, mixed demos", "leaf-critic", {"door": 100}, flaw="mixed"),
         Row("LeaF, learned critic, mixed demos, progress paid to 25 cm", "leaf-critic", {"door": 100}, flaw="mixed",
             config={"door": DOOR_MIXED_CAP_125}, variant="cap125"),
