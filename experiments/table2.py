@@ -10,7 +10,11 @@ last two, door leaf-metric with its meta learning rate a tenth after iteration 2
 pick the LeaF rows start theta from the meta-imitation row's run of the same seed
 (``--init-from``), as the paper did for picking, at a std of 0.05 (``PICK_LEAF``); leaf-metric's
 alpha and phi start fresh, and leaf-critic starts from that run's whole procedure (``PICK_CRITIC``), as
-pick's second leaf-metric row does, its residual's base that run's linear loss (``PICK_METRIC_LINEAR``).
+pick's second leaf-metric row does, its residual's base that run's linear loss (``PICK_METRIC_LINEAR``);
+pick's ``+linear-long`` and ``leaf-critic+long`` rows move the meta lr's step down to 600 of 800
+iterations (``PICK_LONG``).  Door's mixed-demos ``+cap125`` rows pay the reward's progress to 25 cm
+(the success line at 20), ``+cap125-step100`` with the meta lr a tenth after 100.  Each row's comment
+says what it was fixed from, before it trained.
 """
 
 from experiments.table import Row, Table, main

@@ -1,5 +1,6 @@
-# One lent-GPU call of Table 2's training, run with carry [".gpu/site.tar.xz"] (and the family's dataset, ".gpu/NAME.tar.xz", where the tree leaves room)
-# (packed by scripts/device_pack.sh; without it the call records the dataset, ~50 s):
+# One lent-GPU call of Table 2's training, run with carry [".gpu/site.tar.xz"] and the family's dataset,
+# ".gpu/NAME.tar.xz" (packed by scripts/device_pack.sh; without it the call records the dataset, 60-120 s),
+# after `bash scripts/device_slim.sh checkpoints/table2/pick/meta-imitation` here, so that they fit 64 MiB:
 #   BUDGET=560 FAMILY=door ROWS="leaf-metric+kl" bash scripts/device_table2.sh
 # Each row resumes its run dirs under results/runs (a warm machine keeps them) or starts fresh, trains
 # within what is left of BUDGET seconds, and its run dirs come back as $OUT/FAMILY_ROW.tgz (16 MiB a
