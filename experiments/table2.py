@@ -45,7 +45,7 @@ PICK_METRIC_LINEAR = PICK_CRITIC
 # row's training logs alone (train_success in its shipped metrics.csv, per 100 iterations; no held-out
 # episode chosen from): seeds 1 and 2, which started lower (0.27 and 0.39 over 1-100, against seed 0's
 # 0.53), were still rising when the meta lr fell a tenth at 430 (0.82 -> 0.90 and 0.87 -> 0.92 from
-# 330-430 to 430-530) and were flat after it (0.908 and 0.915 over 501-600), where seed 0, ahead, rose
+# 331-430 to 431-530) and were flat after it (0.908 and 0.915 over 501-600), where seed 0, ahead, rose
 # on to the end (0.954 over 501-600).  The step down is kept, later, as reacher's preset steps down at its
 # plateau.  Every other setting is PICK_METRIC_LINEAR's.
 PICK_LONG = {"iterations": 800, "meta_lr_drop_at": 600}
