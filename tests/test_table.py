@@ -231,4 +231,11 @@ def test_shipped_cells_are_their_rows_current_definition():
             assert cells[(family, key)]["config"] == table.config_fingerprint(cfg), cell_dir
             assert table.staleness(tab, cells[(family, key)]) is None
             checked += 1
+        for cell_dir in sorted((root / "checkpoints" / "unfinished" / tab.name).glob("*/*")):  # kept to resume
+            family, key = cell_dir.parent.name, cell_dir.name
+            cfg = table.cell_config(tab, family, tab.row(key), None)
+            for seed_dir in sorted(cell_dir.glob("seed*")):
+                assert table.config_changes(checkpoint.read_config(seed_dir), cfg) == [], seed_dir
+                assert max(int(p.name) for p in (seed_dir / "checkpoints").iterdir()) < cfg.iterations, seed_dir
+            assert (family, key) not in cells, f"{cell_dir} is unfinished but its table has the cell"
     assert checked >= 12  # 2 Table 1 cells, 10 Table 2 cells (2026-12-22)
