@@ -214,6 +214,14 @@ def test_eval_refuses_checkpoints_trained_under_another_definition(results_dir):
         table.eval_cell(TINY, "point_nav", row, [0], episodes=2, iterations=None)
 
 
+def shipped_row_config(tab, cell_dir: Path):
+    """``cell_dir``'s (FAMILY/ROW) row config now, after checking every seed dir under it trained with it."""
+    cfg = table.cell_config(tab, cell_dir.parent.name, tab.row(cell_dir.name), None)
+    for seed_dir in sorted(cell_dir.glob("seed*")):
+        assert table.config_changes(checkpoint.read_config(seed_dir), cfg) == [], seed_dir
+    return cfg
+
+
 def test_shipped_cells_are_their_rows_current_definition():
     """Each cell shipped under checkpoints/ trained under its table row's config now, and the table's
     cell carries that config's fingerprint: a row redefined without retraining fails here."""
@@ -225,17 +233,14 @@ def test_shipped_cells_are_their_rows_current_definition():
         cells = {(r["family"], r.get("key", r["method"])): r for r in json.loads((root / f"results/{tab.name}.json").read_text())["rows"]}
         for cell_dir in sorted((root / "checkpoints" / tab.name).glob("*/*")):
             family, key = cell_dir.parent.name, cell_dir.name
-            cfg = table.cell_config(tab, family, tab.row(key), None)
-            for seed_dir in sorted(cell_dir.glob("seed*")):
-                assert table.config_changes(checkpoint.read_config(seed_dir), cfg) == [], seed_dir
+            cfg = shipped_row_config(tab, cell_dir)
             assert cells[(family, key)]["config"] == table.config_fingerprint(cfg), cell_dir
             assert table.staleness(tab, cells[(family, key)]) is None
             checked += 1
         for cell_dir in sorted((root / "checkpoints" / "unfinished" / tab.name).glob("*/*")):  # kept to resume
             family, key = cell_dir.parent.name, cell_dir.name
-            cfg = table.cell_config(tab, family, tab.row(key), None)
+            cfg = shipped_row_config(tab, cell_dir)
             for seed_dir in sorted(cell_dir.glob("seed*")):
-                assert table.config_changes(checkpoint.read_config(seed_dir), cfg) == [], seed_dir
-                assert max(int(p.name) for p in (seed_dir / "checkpoints").iterdir()) < cfg.iterations, seed_dir
+                assert checkpoint.manager(seed_dir, cfg.keep_checkpoints).latest_step() < cfg.iterations, seed_dir
             assert (family, key) not in cells, f"{cell_dir} is unfinished but its table has the cell"
     assert checked >= 12  # 2 Table 1 cells, 10 Table 2 cells (2026-12-22)
