@@ -13,11 +13,16 @@ alpha and phi start fresh, and leaf-critic starts from that run's whole procedur
 pick's second leaf-metric row does, its residual's base that run's linear loss (``PICK_METRIC_LINEAR``);
 pick's ``+linear-long`` and ``leaf-critic+long`` rows move the meta lr's step down to 600 of 800
 iterations (``PICK_LONG``).  Door's mixed-demos ``+cap125`` rows pay the reward's progress to 25 cm
-(the success line at 20), ``+cap125-step100`` with the meta lr a tenth after 100.  Each row's comment
+(the success line at 20), ``+cap125-step100`` with the meta lr a tenth after 100; ``+envs40`` rows
+take 40 episodes of each task's adapted policy per iteration (the authors' value), not 20.  Each row's comment
 says what it was fixed from, before it trained.
 """
 
 from experiments.table import Row, Table, main
+
+# 40 episodes of each task's adapted policy per iteration, the authors' value, not _GPU_3D's 20 (reacher's
+# preset took 40 after it nearly doubled success on a training fold; README).
+ENVS_40 = {"envs_per_task": 40}
 
 # Pick's LeaF rows start from the meta-imitation theta at std 0.05, the most at which those policies
 # still pick (results/policy_noise_pick_*.md; at the source's 0.37 no training rollout picks), with
@@ -55,6 +60,13 @@ PICK_METRIC_LINEAR_LONG = {**PICK_METRIC_LINEAR, **PICK_LONG}
 # row's training logs alone: seed 1 rose over 401-500 and 501-600 (0.853, then 0.881) after the step down at
 # 430, and seed 2 to 0.913 at 501-600, under seed 0's 0.951.  Every other setting is PICK_CRITIC's.
 PICK_CRITIC_LONG = {**PICK_CRITIC, **PICK_LONG}
+
+# Pick leaf-metric's fourth row: PICK_METRIC_LINEAR (its schedule, the step down at 430 of 600) with
+# ENVS_40.  Fixed on 2026-12-23 before it trained, from the second and third rows' training logs (no held-out
+# episode chosen from): at the full meta lr past 430 +linear-long's seed 1 fell twice (0.617 over 451-500 and
+# 0.387 over 551-600, per 50) and seed 2's approximate KL reached 1.8, while +linear's seeds 1 and 2 were still
+# rising when the lr fell at 430; twice the episodes per task lower the meta-gradient's noise at the same lr.
+PICK_METRIC_LINEAR_ENVS_40 = {**PICK_METRIC_LINEAR, **ENVS_40}
 
 # Door leaf-metric's second row: PPO's early stop of the meta-updates, after the first row's seeds 0
 # and 1 collapsed near iteration 580 (README).  0.2 from its training logs, fixed before it trained:
@@ -109,6 +121,15 @@ DOOR_MIXED_CAP_125 = DOOR_PROGRESS_CAP_125
 # spread from under 1 cm to 26 cm (some past 20 cm and back), so no cap is taken from them.
 DOOR_MIXED_CAP_125_STEP_DOWN_100 = {**DOOR_MIXED_CAP_125, **DOOR_METRIC_STEP_DOWN_100}
 
+# Door leaf-critic with mixed demos, fourth row: the third's settings with ENVS_40.  Fixed on 2026-12-23
+# before it trained, from the third row's training logs (no held-out episode chosen from): at a tenth of the
+# meta lr from 101 its training success stayed flat at 0.94-0.98 per 100 iterations to 600, its approximate
+# KL under 0.13, so more iterations at that rate would not lift it and its updates were not unstable; the
+# misses on fold 0, a training fold (195 / 190 / 193 of 200), stalled early in the pull (median largest
+# displacement 6-15 cm), not near the line, so no cap is taken from them.  More episodes per task lower the
+# noise of each task's advantage estimates, which the step down alone lowers only by taking smaller steps.
+DOOR_MIXED_CAP_125_STEP_DOWN_100_ENVS_40 = {**DOOR_MIXED_CAP_125_STEP_DOWN_100, **ENVS_40}
+
 # Pick's meta-imitation cell, the theta source of pick's LeaF rows, trained 100 iterations (2026-12-15,
 # 864 s on the 2-core CPU: all it had time for, of the preset's 600) and every pick LeaF row started from
 # those; the row says so, so that training it again gives the same source.  Its meta lr is constant, so
@@ -137,11 +158,17 @@ TABLE2 = Table(
             variant="linear-long"),
         Row("LeaF, learned critic, meta lr a tenth after 600 of 800", "leaf-critic", {"pick": 100},
             init_from={"pick": "meta-imitation"}, config={"pick": PICK_CRITIC_LONG}, variant="long"),
+        Row("LeaF, learned metric, from the meta-imitation run's whole procedure, 40 episodes per task", "leaf-metric",
+            {"pick": 100}, init_from={"pick": "meta-imitation"}, config={"pick": PICK_METRIC_LINEAR_ENVS_40},
+            variant="linear-envs40"),
         Row("LeaF, learned critic, mixed demos", "leaf-critic", {"door": 100}, flaw="mixed"),
         Row("LeaF, learned critic, mixed demos, progress paid to 25 cm", "leaf-critic", {"door": 100}, flaw="mixed",
             config={"door": DOOR_MIXED_CAP_125}, variant="cap125"),
         Row("LeaF, learned critic, mixed demos, progress paid to 25 cm, meta lr a tenth after 100", "leaf-critic",
             {"door": 100}, flaw="mixed", config={"door": DOOR_MIXED_CAP_125_STEP_DOWN_100}, variant="cap125-step100"),
+        Row("LeaF, learned critic, mixed demos, progress paid to 25 cm, meta lr a tenth after 100, 40 episodes per task",
+            "leaf-critic", {"door": 100}, flaw="mixed", config={"door": DOOR_MIXED_CAP_125_STEP_DOWN_100_ENVS_40},
+            variant="cap125-step100-envs40"),
         Row("LeaF, learned metric, PPO early stop at KL 0.2", "leaf-metric", {"door": 100},
             config={"door": {"target_kl": DOOR_METRIC_TARGET_KL}}, variant="kl"),
         Row("LeaF, learned metric, meta lr a tenth after 200", "leaf-metric", {"door": 100},

@@ -166,6 +166,10 @@ def test_a_variant_row_has_its_own_key_run_dir_and_config():
     stepped = table.cell_config(TABLE2, "door", TABLE2.row("leaf-critic+mixed+cap125-step100"), None)
     assert table.config_changes(stepped, capped) == ["meta_lr_drop", "meta_lr_drop_at"] and stepped.data == mixed.data
     assert (stepped.meta_lr_drop_at, stepped.meta_lr_drop, stepped.door_progress_cap) == (100, 0.1, 1.25)
+    envs = table.cell_config(TABLE2, "door", TABLE2.row("leaf-critic+mixed+cap125-step100-envs40"), None)
+    assert table.config_changes(envs, stepped) == ["envs_per_task"] and envs.envs_per_task == 40 == 2 * stepped.envs_per_task
+    linear_envs = table.cell_config(TABLE2, "pick", TABLE2.row("leaf-metric+linear-envs40"), None)
+    assert table.config_changes(linear_envs, linear) == ["envs_per_task"] and linear_envs.data == linear.data
 
 
 def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch):
