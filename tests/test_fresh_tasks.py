@@ -1,0 +1,35 @@
+"""experiments.fresh_tasks records a run's dataset config anew with another seed: new tasks, same config."""
+
+import dataclasses
+import json
+
+import jax
+import numpy as np
+import pytest
+
+from experiments import fresh_tasks
+from leafjax import checkpoint
+from leafjax.demos import load_fold
+from leafjax.presets import get_preset
+
+
+def tiny_run(tmp_path, **data):
+    cfg = get_preset("tiny")
+    cfg = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, n_tasks=10, **data), data_dir=str(tmp_path / "data"))
+    checkpoint.write_config(tmp_path / "seed0", cfg)
+    return tmp_path / "seed0", cfg
+
+
+def test_fresh_dataset_is_the_runs_config_with_the_new_seed(tmp_path):
+    run, cfg = tiny_run(tmp_path)
+    path = fresh_tasks.fresh_dataset(run, data_seed=cfg.data.seed + 1)
+    meta = json.loads((path / "metadata.json").read_text())
+    assert meta["data_config"] == {**dataclasses.asdict(cfg.data), "seed": cfg.data.seed + 1}
+    family = fresh_tasks.make(cfg.data.family)
+    own = fresh_tasks.ensure_dataset(family, cfg.data, cfg.data_dir)
+    assert own != path
+    new_tasks, own_tasks = (jax.tree.leaves(load_fold(d, 4, family).task) for d in (path, own))
+    assert not any(np.allclose(a, b) for a, b in zip(new_tasks, own_tasks)
+               if np.issubdtype(a.dtype, np.floating))  # new positions, not the run's tasks
+    with pytest.raises(SystemExit, match="is the seed"):
+        fresh_tasks.fresh_dataset(run, data_seed=cfg.data.seed)
