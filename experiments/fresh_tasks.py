@@ -18,11 +18,9 @@ import json
 import sys
 from pathlib import Path
 
-from experiments.common import aggregate, fmt_rate
+from experiments.common import aggregate, fmt_rate, record_dataset
 from leafjax.checkpoint import read_config
-from leafjax.demos import ensure_dataset
 from leafjax.evaluate import evaluate_runs_at_steps
-from tasks.registry import make
 
 
 def fresh_dataset(run_dir: Path, data_seed: int) -> Path:
@@ -32,18 +30,19 @@ def fresh_dataset(run_dir: Path, data_seed: int) -> Path:
         raise SystemExit(f"error: {run_dir} trained on given demos ({cfg.demos}): there is no config to record anew")
     if data_seed == cfg.data.seed:
         raise SystemExit(f"error: --data-seed {data_seed} is the seed {run_dir} trained on")
-    return ensure_dataset(make(cfg.data.family), dataclasses.replace(cfg.data, seed=data_seed), cfg.data_dir)
+    return record_dataset(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, seed=data_seed)))
 
 
-def evaluate_cell(cell: Path, data_seed: int, episodes: int) -> list[dict]:
-    """The cell's seeds on the fresh dataset's held-out fold: their own inner steps, then 0."""
+def evaluate_cell(cell: Path, data_seed: int, episodes: int) -> tuple[list[dict], list[dict]]:
+    """The cell's seeds on the fresh dataset's held-out fold: a result per seed with their own inner
+    steps, and one with 0."""
     runs = sorted(cell.glob("seed*"))
     if not runs:
         raise SystemExit(f"error: {cell} has no seed* run folders")
     path = fresh_dataset(runs[0], data_seed)
     adapted, alone = evaluate_runs_at_steps(runs, (None, 0), demos_path=path, episodes=episodes,
                                             log=lambda m: print(m, file=sys.stderr))
-    return [dict(r, cell=str(cell), data_seed=data_seed) for r in adapted + alone]
+    return tuple([dict(r, cell=str(cell), data_seed=data_seed) for r in results] for results in (adapted, alone))
 
 
 def main(argv=None) -> int:
@@ -56,12 +55,11 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     lines = []
     for cell in args.cells:
-        results = evaluate_cell(cell, args.data_seed, args.episodes)
-        lines += results
-        for k in sorted({r["inner_steps"] for r in results}, reverse=True):
-            some = [r for r in results if r["inner_steps"] == k]
-            counts = ", ".join(str(r["successes"]) for r in some)
-            print(f"{cell} inner steps {k}: {fmt_rate(aggregate(some))} ({counts} of {some[0]['episodes']})")
+        for results in evaluate_cell(cell, args.data_seed, args.episodes):
+            lines += results
+            counts = ", ".join(str(r["successes"]) for r in results)
+            print(f"{cell} inner steps {results[0]['inner_steps']}: {fmt_rate(aggregate(results))} "
+                  f"({counts} of {results[0]['episodes']})")
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text("".join(json.dumps(r) + "\n" for r in lines))
