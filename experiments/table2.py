@@ -14,7 +14,8 @@ pick's second leaf-metric row does, its residual's base that run's linear loss (
 pick's ``+linear-long`` and ``leaf-critic+long`` rows move the meta lr's step down to 600 of 800
 iterations (``PICK_LONG``).  Door's mixed-demos ``+cap125`` rows pay the reward's progress to 25 cm
 (the success line at 20), ``+cap125-step100`` with the meta lr a tenth after 100; ``+envs40`` rows
-take 40 episodes of each task's adapted policy per iteration (the authors' value), not 20.  Each row's comment
+take 40 episodes of each task's adapted policy per iteration (the authors' value), not 20, and ``+tasks2000``
+records 2000 tasks, not 1000; pick's ``+linear-envs40-long`` trains ``+linear-envs40`` on to 800.  Each row's comment
 says what it was fixed from, before it trained.
 """
 
@@ -67,6 +68,14 @@ PICK_CRITIC_LONG = {**PICK_CRITIC, **PICK_LONG}
 # 0.387 over 551-600, per 50) and seed 2's approximate KL reached 1.8, while +linear's seeds 1 and 2 were still
 # rising when the lr fell at 430; twice the episodes per task lower the meta-gradient's noise at the same lr.
 PICK_METRIC_LINEAR_ENVS_40 = {**PICK_METRIC_LINEAR, **ENVS_40}
+
+# Pick leaf-metric's fifth row: the fourth's settings trained 800 iterations, not 600 (the step down at 430
+# kept, so iterations 1-600 are the fourth row's and the row resumes from its shipped iteration-600 state:
+# the meta lr is constant but for that step, and each iteration's keys come from its index).  Fixed on
+# 2026-12-24 before it trained, from the fourth row's training logs alone (no held-out or new-task episode
+# chosen from): training success per 100 iterations rose from 401-500 to 501-600 in every seed (0.929 ->
+# 0.966, 0.883 -> 0.922, 0.919 -> 0.942) at an approximate KL of 0.36 at most, so it had not levelled off.
+PICK_METRIC_LINEAR_ENVS_40_LONG = {**PICK_METRIC_LINEAR_ENVS_40, "iterations": 800}
 
 # Door leaf-metric's second row: PPO's early stop of the meta-updates, after the first row's seeds 0
 # and 1 collapsed near iteration 580 (README).  0.2 from its training logs, fixed before it trained:
@@ -130,6 +139,16 @@ DOOR_MIXED_CAP_125_STEP_DOWN_100 = {**DOOR_MIXED_CAP_125, **DOOR_METRIC_STEP_DOW
 # noise of each task's advantage estimates, which the step down alone lowers only by taking smaller steps.
 DOOR_MIXED_CAP_125_STEP_DOWN_100_ENVS_40 = {**DOOR_MIXED_CAP_125_STEP_DOWN_100, **ENVS_40}
 
+# Door leaf-critic with mixed demos, fifth row: the fourth's settings on a dataset of 2000 tasks, not 1000
+# (1600 to train on; the most whose packed dataset, 40 MB, still fits an accelerator call's carry beside the
+# site).  Fixed on 2026-12-24 before it trained, from the fourth row's figures on tasks it trained on and on
+# new tasks it did not, no held-out fold of this row's dataset looked at: its shipped checkpoints open 197,
+# 191 and 192 of 200 on fold 0, a training fold (results/door_mixed_envs40_more/fold0_misses.txt), 96.7% in
+# all, and 92.3% on the new tasks of data seed 1 (experiments.fresh_tasks, which this row takes as a
+# validation set now); that gap is one of fitting the training tasks, not of learning to pull (training
+# success 0.96-0.98 per 100 iterations from 101 on).  Its check on unseen tasks is data seed 2's.
+DOOR_MIXED_TASKS_2000 = {"n_tasks": 2000}
+
 # Pick's meta-imitation cell, the theta source of pick's LeaF rows, trained 100 iterations (2026-12-15,
 # 864 s on the 2-core CPU: all it had time for, of the preset's 600) and every pick LeaF row started from
 # those; the row says so, so that training it again gives the same source.  Its meta lr is constant, so
@@ -161,6 +180,9 @@ TABLE2 = Table(
         Row("LeaF, learned metric, from the meta-imitation run's whole procedure, 40 episodes per task", "leaf-metric",
             {"pick": 100}, init_from={"pick": "meta-imitation"}, config={"pick": PICK_METRIC_LINEAR_ENVS_40},
             variant="linear-envs40"),
+        Row("LeaF, learned metric, from the meta-imitation run's whole procedure, 40 episodes per task, 800 iterations",
+            "leaf-metric", {"pick": 100}, init_from={"pick": "meta-imitation"},
+            config={"pick": PICK_METRIC_LINEAR_ENVS_40_LONG}, variant="linear-envs40-long"),
         Row("LeaF, learned critic, mixed demos", "leaf-critic", {"door": 100}, flaw="mixed"),
         Row("LeaF, learned critic, mixed demos, progress paid to 25 cm", "leaf-critic", {"door": 100}, flaw="mixed",
             config={"door": DOOR_MIXED_CAP_125}, variant="cap125"),
@@ -169,6 +191,9 @@ TABLE2 = Table(
         Row("LeaF, learned critic, mixed demos, progress paid to 25 cm, meta lr a tenth after 100, 40 episodes per task",
             "leaf-critic", {"door": 100}, flaw="mixed", config={"door": DOOR_MIXED_CAP_125_STEP_DOWN_100_ENVS_40},
             variant="cap125-step100-envs40"),
+        Row("LeaF, learned critic, mixed demos, progress paid to 25 cm, meta lr a tenth after 100, 40 episodes per task, "
+            "2000 tasks", "leaf-critic", {"door": 100}, flaw="mixed", config={"door": DOOR_MIXED_CAP_125_STEP_DOWN_100_ENVS_40},
+            data={"door": DOOR_MIXED_TASKS_2000}, variant="cap125-step100-envs40-tasks2000"),
         Row("LeaF, learned metric, PPO early stop at KL 0.2", "leaf-metric", {"door": 100},
             config={"door": {"target_kl": DOOR_METRIC_TARGET_KL}}, variant="kl"),
         Row("LeaF, learned metric, meta lr a tenth after 200", "leaf-metric", {"door": 100},

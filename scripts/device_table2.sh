@@ -7,13 +7,15 @@
 # file), written every minute of the training too (`snapshot`), so that a call killed at its limit still
 # brings back its last minute's checkpoints.  COPY="meta-imitation" first copies those rows' shipped
 # checkpoints/ under results/runs (the theta source of pick's LeaF rows; or a row to resume from its
-# shipped state, or from checkpoints/unfinished/table2/, where a row not yet trained to its end is kept).
+# shipped state, or from checkpoints/unfinished/table2/, where a row not yet trained to its end is kept);
+# COPY="SRC=ROW" starts ROW from row SRC's shipped state (a row that trains SRC's config on for longer).
 source scripts/device_lib.sh
 FAMILY=${FAMILY:-door}
 mkdir -p results/runs/table2/$FAMILY
-for row in ${COPY:-}; do  # a shipped cell, or a row's unfinished state kept to resume
-  src=checkpoints/table2/$FAMILY/$row; [ -d "$src" ] || src=checkpoints/unfinished/table2/$FAMILY/$row
-  [ -d results/runs/table2/$FAMILY/$row ] || cp -r "$src" results/runs/table2/$FAMILY/ || exit 1
+for pair in ${COPY:-}; do  # a shipped cell, or a row's unfinished state kept to resume; SRC=ROW: SRC's as ROW's start
+  row=${pair#*=} from=${pair%%=*}
+  src=checkpoints/table2/$FAMILY/$from; [ -d "$src" ] || src=checkpoints/unfinished/table2/$FAMILY/$from
+  [ -d results/runs/table2/$FAMILY/$row ] || cp -r "$src" results/runs/table2/$FAMILY/$row || exit 1
 done
 for row in $ROWS; do
   tgz="${FAMILY}_${row//+/_}.tgz" ran=1

@@ -170,6 +170,11 @@ def test_a_variant_row_has_its_own_key_run_dir_and_config():
     assert table.config_changes(envs, stepped) == ["envs_per_task"] and envs.envs_per_task == 40 == 2 * stepped.envs_per_task
     linear_envs = table.cell_config(TABLE2, "pick", TABLE2.row("leaf-metric+linear-envs40"), None)
     assert table.config_changes(linear_envs, linear) == ["envs_per_task"] and linear_envs.data == linear.data
+    envs_long = table.cell_config(TABLE2, "pick", TABLE2.row("leaf-metric+linear-envs40-long"), None)
+    assert table.config_changes(envs_long, linear_envs) == ["iterations"] and envs_long.iterations == 800
+    assert envs_long.meta_lr_drop_at == linear_envs.meta_lr_drop_at == 430  # so it resumes the fourth row at 600
+    tasks = table.cell_config(TABLE2, "door", TABLE2.row("leaf-critic+mixed+cap125-step100-envs40-tasks2000"), None)
+    assert table.config_changes(tasks, envs) == ["data.n_tasks"] and tasks.data.n_tasks == 2000
 
 
 def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch):
