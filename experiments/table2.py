@@ -15,7 +15,8 @@ pick's ``+linear-long`` and ``leaf-critic+long`` rows move the meta lr's step do
 iterations (``PICK_LONG``).  Door's mixed-demos ``+cap125`` rows pay the reward's progress to 25 cm
 (the success line at 20), ``+cap125-step100`` with the meta lr a tenth after 100; ``+envs40`` rows
 take 40 episodes of each task's adapted policy per iteration (the authors' value), not 20, and ``+tasks2000``
-records 2000 tasks, not 1000; pick's ``+linear-envs40-long`` trains ``+linear-envs40`` on to 800.  Each row's comment
+records 2000 tasks, not 1000; pick's ``+linear-envs40-long`` trains ``+linear-envs40`` on to 800, and
+``leaf-critic+long-envs40`` is ``+long`` with ENVS_40.  Each row's comment
 says what it was fixed from, before it trained.
 """
 
@@ -61,6 +62,13 @@ PICK_METRIC_LINEAR_LONG = {**PICK_METRIC_LINEAR, **PICK_LONG}
 # row's training logs alone: seed 1 rose over 401-500 and 501-600 (0.853, then 0.881) after the step down at
 # 430, and seed 2 to 0.913 at 501-600, under seed 0's 0.951.  Every other setting is PICK_CRITIC's.
 PICK_CRITIC_LONG = {**PICK_CRITIC, **PICK_LONG}
+
+# Pick leaf-critic's third row: PICK_LONG's schedule with ENVS_40.  Fixed on 2026-12-24 before it trained (not
+# trained that session), from training logs alone: +long's training success per 100 iterations was flat after
+# its step down at 600 (0.950 -> 0.955, 0.886 -> 0.905, 0.933 -> 0.933 from 601-700 to 701-800), so more
+# iterations at that rate are not indicated, while in pick leaf-metric's rows ENVS_40 ran ahead of the same
+# settings with 20 episodes in all but two of eighteen windows of 100 (README).  Every other setting is +long's.
+PICK_CRITIC_LONG_ENVS_40 = {**PICK_CRITIC_LONG, **ENVS_40}
 
 # Pick leaf-metric's fourth row: PICK_METRIC_LINEAR (its schedule, the step down at 430 of 600) with
 # ENVS_40.  Fixed on 2026-12-23 before it trained, from the second and third rows' training logs (no held-out
@@ -177,6 +185,8 @@ TABLE2 = Table(
             variant="linear-long"),
         Row("LeaF, learned critic, meta lr a tenth after 600 of 800", "leaf-critic", {"pick": 100},
             init_from={"pick": "meta-imitation"}, config={"pick": PICK_CRITIC_LONG}, variant="long"),
+        Row("LeaF, learned critic, meta lr a tenth after 600 of 800, 40 episodes per task", "leaf-critic", {"pick": 100},
+            init_from={"pick": "meta-imitation"}, config={"pick": PICK_CRITIC_LONG_ENVS_40}, variant="long-envs40"),
         Row("LeaF, learned metric, from the meta-imitation run's whole procedure, 40 episodes per task", "leaf-metric",
             {"pick": 100}, init_from={"pick": "meta-imitation"}, config={"pick": PICK_METRIC_LINEAR_ENVS_40},
             variant="linear-envs40"),
