@@ -87,6 +87,17 @@ def test_mixed_draws_several_flaws(family):
     assert ds.success.any() and not ds.success.all()  # perfect and flawed demos
 
 
+def test_more_tasks_begin_with_the_fewer_tasks_dataset(family):
+    """A dataset of 2N tasks starts with the N-task dataset's tasks and demos, so each fold's first tasks and
+    a held-out evaluation's first episodes are the same (Table 2's +tasks2000 row, README)."""
+    cfg = small("mixed")
+    few, more = (demos.generate(family, dataclasses.replace(cfg, n_tasks=n)) for n in (cfg.n_tasks, 2 * cfg.n_tasks))
+    head = jax.tree.map(lambda x: np.asarray(x)[: cfg.n_tasks], more)
+    for a, b in zip(jax.tree.leaves(few), jax.tree.leaves(head)):
+        np.testing.assert_array_equal(np.asarray(a), b)
+    assert not np.array_equal(np.asarray(more.task.targets)[cfg.n_tasks:], np.asarray(few.task.targets))
+
+
 def test_gesture_is_refused_where_the_family_has_none(family):
     with pytest.raises(demos.DemoError, match="gesture"):
         demos.generate(family, small("gesture"))
