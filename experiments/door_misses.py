@@ -1,9 +1,9 @@
 """Why a door run's adapted policies fail: the wrong door, or the right handle not opened far enough.
 
-    python -m experiments.door_misses checkpoints/table2/door/leaf-metric+step100/seed2 [--episodes 200] [--fold K]
+    python -m experiments.door_misses checkpoints/table2/door/leaf-metric+step100/seed2 [--episodes 200] [--fold K] [--demos DIR]
 
 Adapts on each held-out task's demos (or fold K's, a validation fold's say; episode e on task e mod
-N, as eval.py deals them), rolls the mean action out and sorts each episode into one outcome
+N, as eval.py deals them; ``--demos``: another dataset of the run's config, new tasks say), rolls the mean action out and sorts each episode into one outcome
 (``OUTCOMES``) by the handles' largest displacement from their closed places over the episode and
 the handle the grasp centre came nearest to.  Prints the counts, and for the successes and the
 failures the goal handle's largest displacement against the task's 20 cm.  README's Table 2
@@ -44,7 +44,7 @@ def outcome(success: bool, goal_moved: float, other_moved: float, nearest_is_goa
     return OUTCOMES[3] if nearest_is_goal else OUTCOMES[4]
 
 
-def door_episodes(run_dir: str, episodes: int, fold=None):
+def door_episodes(run_dir: str, episodes: int, fold=None, demos=None):
     """Per episode: success, the goal's and the others' largest handle displacement (m), whether the handle
     nearest the grasp centre's closest approach was the goal's, and the goal handle's displacement over
     the last 10 steps (m; observations are before each step's action, so the last action is not in it)."""
@@ -63,7 +63,7 @@ def door_episodes(run_dir: str, episodes: int, fold=None):
         return (traj.success[0], moved[task.goal_idx], jnp.where(is_goal, 0.0, moved).max(),
                 jnp.argmin(gap) == task.goal_idx, shift[-1, task.goal_idx] - shift[-LAST, task.goal_idx])
 
-    return adapted_episodes(run_dir, episodes, measure, fold=fold)
+    return adapted_episodes(run_dir, episodes, measure, demos_path=demos, fold=fold)
 
 
 def main() -> None:
@@ -71,10 +71,11 @@ def main() -> None:
     p.add_argument("run_dir")
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--fold", type=int, default=None, help="the fold whose tasks to adapt on (default: the run's held-out)")
+    p.add_argument("--demos", default=None, help="a dataset dir of the run's config to take the fold from (default: the run's own)")
     args = p.parse_args()
-    success, goal_moved, other_moved, nearest_goal, late = door_episodes(args.run_dir, args.episodes, args.fold)
+    success, goal_moved, other_moved, nearest_goal, late = door_episodes(args.run_dir, args.episodes, args.fold, args.demos)
     kinds = [outcome(*e) for e in zip(success, goal_moved, other_moved, nearest_goal)]
-    where = "held-out" if args.fold is None else f"fold {args.fold}"
+    where = ("held-out" if args.fold is None else f"fold {args.fold}") + (f" of {args.demos}" if args.demos else "")
     print(f"{args.run_dir}: {args.episodes} {where} episodes, mean action")
     for k in OUTCOMES:
         print(f"  {k:26s} {kinds.count(k):4d}")
