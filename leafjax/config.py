@@ -36,7 +36,11 @@ class DataConfig:
     """the demonstrator's pace: each action it commands is scaled by this (1: the scripted expert as
     is; below 1 a slower demonstrator, e.g. Fig. 5's paced like the paper's trained one, README)"""
     seed: int = 0
-    """dataset seed (tasks, start states, bias direction, noise)"""
+    """dataset seed (tasks, start states, flaw draws, noise; the bias direction too unless ``bias_seed``)"""
+    bias_seed: int | None = None
+    """biased: draw the offset's direction from this seed instead of ``seed``'s.  The paper holds the
+    direction fixed through an experiment, so new tasks of a run's experiment (``experiments.fresh_tasks
+    --keep-bias``) keep its run's bias; default: ``seed``'s"""
 
 
 @dataclass(frozen=True)
@@ -165,7 +169,7 @@ def to_dict(cfg: Config) -> dict[str, Any]:
 
 # Fields added after datasets were named and table cells fingerprinted, at the value that leaves a
 # dataset or a run as it was before: identities leave them out there, so no old name or cell changes.
-ADDED_DATA_FIELDS = {"expert_speed": 1.0}
+ADDED_DATA_FIELDS = {"expert_speed": 1.0, "bias_seed": None}
 ADDED_FIELDS = {"validation_fold": None, "door_progress_cap": 1.0}
 
 

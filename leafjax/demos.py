@@ -1,7 +1,7 @@
 """Demonstrations: flaw functions, the recorder, the 5-fold dataset on disk and its loader.
 
 A demo is recorded by rolling a scripted expert out in MJX with the flaw applied per demo:
-``biased`` aims at goal + delta (|delta| fixed, direction drawn once per dataset), ``noisy`` adds
+``biased`` aims at goal + delta (|delta| fixed, direction drawn once per dataset, ``dataset_bias``), ``noisy`` adds
 Gaussian action noise and a random per-demo aim offset, ``truncated`` masks every step from
 ``steps_left`` on, ``gesture`` uses the family's gesture controller, ``mixed`` draws one of the
 family's flaws per demo.
@@ -103,6 +103,13 @@ def bias_vector(key: jax.Array, length: float, dim: int) -> jax.Array:
     return length * v / jnp.linalg.norm(v)
 
 
+def dataset_bias(cfg: DataConfig, dim: int) -> jax.Array:
+    """The offset every ``biased`` demo of a dataset aims with, ``[dim]``: one direction per experiment,
+    drawn from ``cfg.bias_seed`` (default ``cfg.seed``)."""
+    seed = cfg.seed if cfg.bias_seed is None else cfg.bias_seed
+    return bias_vector(jax.random.split(jax.random.PRNGKey(seed), 4)[1], cfg.bias, dim)
+
+
 def noisy_action(action: jax.Array, key: jax.Array, std: jax.Array) -> jax.Array:
     """``action`` plus N(0, std^2) noise, clipped to the action box [-1, 1]."""
     return jnp.clip(action + std * jax.random.normal(key, action.shape), -1.0, 1.0)
@@ -179,9 +186,8 @@ def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
     check_flaw(family, cfg.flaw)
     if not cfg.expert_speed > 0:
         raise DemoError(f"--data.expert-speed {cfg.expert_speed}: must be above 0 (1: the expert's own pace)")
-    key = jax.random.PRNGKey(cfg.seed)
-    key_tasks, key_bias, key_flaw, key_demo = jax.random.split(key, 4)
-    bias = bias_vector(key_bias, cfg.bias, family.goal_dim)
+    key_tasks, _, key_flaw, key_demo = jax.random.split(jax.random.PRNGKey(cfg.seed), 4)
+    bias = dataset_bias(cfg, family.goal_dim)
     tasks = jax.vmap(family.sample_task)(jax.random.split(key_tasks, cfg.n_tasks))
     shape = (cfg.n_tasks, cfg.n_demos)
     flaws = jax.vmap(jax.vmap(lambda k: draw_flaw(family, cfg, k, bias)))(

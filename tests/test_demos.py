@@ -66,11 +66,29 @@ def test_truncate_zeroes_and_masks_the_tail():
 def test_biased_demos_end_bias_away_from_the_goal(family):
     cfg = small("biased")
     ds = demos.generate(family, cfg)
-    bias = demos.bias_vector(jax.random.split(jax.random.PRNGKey(cfg.seed), 4)[1], cfg.bias, 2)
+    bias = demos.dataset_bias(cfg, 2)
+    np.testing.assert_array_equal(bias, demos.bias_vector(jax.random.split(jax.random.PRNGKey(cfg.seed), 4)[1], 0.1, 2))
     goal = ds.task.targets[jnp.arange(20), ds.task.goal_idx]  # [N, 2]
     end = ds.demos.obs[:, :, -1, :2] / 5.0  # position (obs scale 5 per metre)
     np.testing.assert_allclose(end - goal[:, None], jnp.broadcast_to(bias, end.shape), atol=2e-3)
     assert not ds.success.any()
+
+
+def test_bias_seed_keeps_a_direction_while_the_tasks_change(family):
+    """A bias_seed draws the offset from that seed; everything else still comes from ``seed``."""
+    base = small("biased")
+    again = demos.generate(family, dataclasses.replace(base, bias_seed=base.seed))
+    np.testing.assert_array_equal(again.demos.obs, demos.generate(family, base).demos.obs)
+    new_seed = dataclasses.replace(base, seed=base.seed + 1)
+    kept = dataclasses.replace(new_seed, bias_seed=base.seed)
+    np.testing.assert_array_equal(demos.dataset_bias(kept, 2), demos.dataset_bias(base, 2))
+    assert not np.allclose(demos.dataset_bias(new_seed, 2), demos.dataset_bias(base, 2))
+    ds, fresh = demos.generate(family, kept), demos.generate(family, new_seed)
+    np.testing.assert_array_equal(ds.task.targets, fresh.task.targets)  # seed 1's tasks, seed 0's bias
+    goal = ds.task.targets[jnp.arange(20), ds.task.goal_idx]
+    end = ds.demos.obs[:, :, -1, :2] / 5.0
+    np.testing.assert_allclose(end - goal[:, None], jnp.broadcast_to(demos.dataset_bias(base, 2), end.shape), atol=2e-3)
+    assert demos.dataset_name(kept) != demos.dataset_name(new_seed)
 
 
 def test_perfect_demos_succeed_and_truncated_are_masked(family):
@@ -180,9 +198,10 @@ def test_dataset_name_changes_with_flaw_parameters():
 
 
 def test_a_field_added_later_leaves_old_dataset_names_as_they_were():
-    """At its default, expert_speed is not in the hash: datasets recorded before it keep their folders."""
+    """At their defaults, expert_speed and bias_seed are not in the hash: datasets recorded before them
+    keep their folders."""
     cfg = small("biased")
-    old = {k: v for k, v in dataclasses.asdict(cfg).items() if k != "expert_speed"}
+    old = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("expert_speed", "bias_seed")}
     digest = hashlib.sha256(json.dumps({"schema_version": demos.SCHEMA_VERSION, **old}, sort_keys=True).encode())
     assert demos.dataset_name(cfg) == f"point_nav-biased-{digest.hexdigest()[:10]}"
 

@@ -33,5 +33,9 @@ def test_fresh_dataset_is_the_runs_config_with_the_new_seed(tmp_path):
     new_tasks, own_tasks = (jax.tree.leaves(load_fold(d, 4, family).task) for d in (path, own))
     assert not any(np.allclose(a, b) for a, b in zip(new_tasks, own_tasks)
                if np.issubdtype(a.dtype, np.floating))  # new positions, not the run's tasks
+    kept = fresh_tasks.fresh_dataset(run, data_seed=cfg.data.seed + 1, keep_bias=True)
+    meta = json.loads((kept / "metadata.json").read_text())
+    assert meta["data_config"] == {**dataclasses.asdict(cfg.data), "seed": cfg.data.seed + 1, "bias_seed": cfg.data.seed}
+    assert kept not in (path, own)
     with pytest.raises(SystemExit, match="is the seed"):
         fresh_tasks.fresh_dataset(run, data_seed=cfg.data.seed)
