@@ -188,12 +188,14 @@ def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch)
     # a field added later leaves the hash as it was at its neutral value, and changes it otherwise
     before = {k: v for k, v in to_dict(dataclasses.replace(cfg, seed=0)).items()
               if k not in ("validation_fold", "door_progress_cap")}
-    before["data"] = {k: v for k, v in before["data"].items() if k != "expert_speed"}
+    before["data"] = {k: v for k, v in before["data"].items() if k not in ("expert_speed", "bias_seed")}
     assert cell["config"] == hashlib.sha256(json.dumps(before, indent=2, sort_keys=True).encode()).hexdigest()[:12]
     assert table.config_fingerprint(dataclasses.replace(cfg, validation_fold=0)) != cell["config"]
     assert table.config_fingerprint(dataclasses.replace(cfg, door_progress_cap=1.25)) != cell["config"]
     slow = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, expert_speed=0.5))
     assert table.config_fingerprint(slow) != cell["config"]
+    kept_bias = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, bias_seed=5))
+    assert table.config_fingerprint(kept_bias) != cell["config"]
     assert "changed" in table.staleness(TINY, cell, iterations=7)  # the cell's config now has 7 iterations
     changed = Table(TINY.name, TINY.title, TINY.presets, [Row("LeaF, L2 loss", "leaf-l2", {"point_nav": 100},
                                                               config={"point_nav": {"inner_lr": 0.5}})])
