@@ -89,6 +89,11 @@ def test_bias_seed_keeps_a_direction_while_the_tasks_change(family):
     end = ds.demos.obs[:, :, -1, :2] / 5.0
     np.testing.assert_allclose(end - goal[:, None], jnp.broadcast_to(demos.dataset_bias(base, 2), end.shape), atol=2e-3)
     assert demos.dataset_name(kept) != demos.dataset_name(new_seed)
+    # only biased demos aim with it: a mixed dataset's other demos stay as they were
+    mixed = dataclasses.replace(new_seed, flaw="mixed")
+    a, b = (demos.generate(family, m).demos.actions for m in (mixed, dataclasses.replace(mixed, bias_seed=base.seed)))
+    same = (a == b).all(axis=(-2, -1))
+    assert same.any() and not same.all()
 
 
 def test_perfect_demos_succeed_and_truncated_are_masked(family):
