@@ -110,6 +110,17 @@ def dataset_bias(cfg: DataConfig, dim: int) -> jax.Array:
     return bias_vector(jax.random.split(jax.random.PRNGKey(seed), 4)[1], cfg.bias, dim)
 
 
+def bias_as_trained(trained: DataConfig, meta: dict, dim: int) -> bool | None:
+    """Whether a recorded dataset's ``biased`` demos (its ``metadata.json``, ``meta``) aim with the offset of
+    the data a run trained on: False for another experiment's demonstrator, None where the dataset has no
+    biased demos or records no config (given demos, say)."""
+    recorded = meta.get("data_config")
+    if recorded is None or recorded.get("flaw") not in ("biased", "mixed"):
+        return None
+    other = DataConfig(**{k: v for k, v in recorded.items() if k in {f.name for f in dataclasses.fields(DataConfig)}})
+    return bool(jnp.allclose(dataset_bias(other, dim), dataset_bias(trained, dim)))
+
+
 def noisy_action(action: jax.Array, key: jax.Array, std: jax.Array) -> jax.Array:
     """``action`` plus N(0, std^2) noise, clipped to the action box [-1, 1]."""
     return jnp.clip(action + std * jax.random.normal(key, action.shape), -1.0, 1.0)

@@ -191,6 +191,10 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
     params, used = restore_params(learner, run_dirs, cfgs, log)
     path = eval_dataset(cfg, family, demos_path)
     meta = demos.read_metadata(path, family)
+    as_trained = demos.bias_as_trained(cfg.data, meta, family.goal_dim)
+    if as_trained is False:
+        log(f"note: {path}'s biased demos aim with another offset than the run's training data (another "
+            "experiment's demonstrator; fresh_tasks --keep-bias records new tasks with the run's)")
     demo_set = demos.load_fold(path, fold, family)
     fn = _seeds_fn(learner, demo_set.n_tasks, episodes, counts, params is not None)
     seed_keys = jnp.stack([jax.random.PRNGKey(c.seed) for c in cfgs])
@@ -209,6 +213,7 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
                 "validation": fold == cfg.validation_fold,
                 "demos": str(path),
                 "tasks": demo_set.n_tasks,
+                "bias_as_trained": as_trained,
                 "inner_steps": k,
                 "adaptation": describe_adaptation(learner, k),
                 "checkpoint_iteration": used[i],

@@ -116,6 +116,7 @@ def test_own_controller_demos_score_like_the_projects(tmp_path, biased_demos_100
         results[name] = last_json(stdout)
     mine, ours = results["mine"], results["ours"]
     assert mine["tasks"] == ours["tasks"] == 20 and mine["episodes"] == 60
+    assert ours["bias_as_trained"] is True and mine["bias_as_trained"] is None  # converted demos record no config
     assert ours["success_rate"] >= 0.9  # the shipped checkpoint's known quality (0.99 at 200 episodes)
     lo_m, hi_m = wilson_interval(mine["successes"], 60)
     lo_o, hi_o = wilson_interval(ours["successes"], 60)

@@ -96,6 +96,20 @@ def test_bias_seed_keeps_a_direction_while_the_tasks_change(family):
     assert same.any() and not same.all()
 
 
+def test_bias_as_trained_tells_another_experiments_demonstrator():
+    base = small("biased")
+    meta = lambda c: {"data_config": dataclasses.asdict(c)}  # noqa: E731
+    new_seed = dataclasses.replace(base, seed=base.seed + 1)
+    assert demos.bias_as_trained(base, meta(base), 2) is True
+    assert demos.bias_as_trained(base, meta(dataclasses.replace(new_seed, bias_seed=base.seed)), 2) is True
+    assert demos.bias_as_trained(base, meta(new_seed), 2) is False
+    assert demos.bias_as_trained(base, meta(dataclasses.replace(new_seed, flaw="mixed")), 2) is False
+    assert demos.bias_as_trained(base, meta(dataclasses.replace(new_seed, flaw="noisy")), 2) is None
+    assert demos.bias_as_trained(base, {}, 2) is None  # given demos record no config
+    old = {k: v for k, v in dataclasses.asdict(new_seed).items() if k != "bias_seed"}  # recorded before bias_seed
+    assert demos.bias_as_trained(base, {"data_config": old}, 2) is False
+
+
 def test_perfect_demos_succeed_and_truncated_are_masked(family):
     assert demos.generate(family, small("perfect")).success.all()
     ds = demos.generate(family, small("truncated", steps_left=7))
