@@ -191,7 +191,7 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
     params, used = restore_params(learner, run_dirs, cfgs, log)
     path = eval_dataset(cfg, family, demos_path)
     meta = demos.read_metadata(path, family)
-    as_trained = demos.bias_as_trained(cfg.data, meta, family.goal_dim)
+    as_trained = None if cfg.demos else demos.bias_as_trained(cfg.data, meta, family.goal_dim)  # given: unknown
     if as_trained is False:
         log(f"note: {path}'s biased demos aim with another offset than the run's training data (another "
             "experiment's demonstrator; fresh_tasks --keep-bias records new tasks with the run's)")

@@ -377,6 +377,16 @@ def test_eval_on_mismatched_demos_exits_2(demo_run, kind, capsys):
     assert code == 2 and len(error_lines(err)) == 1 and f"field '{field}'" in err, err
 
 
+def test_a_run_on_given_demos_does_not_claim_to_know_its_bias(demo_run):
+    """Its config's data fields need not describe the demos it trained on, so bias_as_trained is null."""
+    from leafjax.evaluate import evaluate_runs
+
+    run_dir, demos_path, *_ = demo_run
+    (result,) = evaluate_runs([run_dir], demos_path=damaged_demos(demo_run, lambda _: None), episodes=2,
+                              log=lambda *_: None)
+    assert result["bias_as_trained"] is None and result["demos"] == str(demos_path)
+
+
 def edit_run_config(run_dir: Path, **changes) -> None:
     cfg = json.loads(checkpoint.config_path(run_dir).read_text())
     data = {**cfg["data"], **changes.pop("data", {})}
