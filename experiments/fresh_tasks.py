@@ -25,6 +25,7 @@ from pathlib import Path
 
 from experiments.common import aggregate, fmt_rate, record_dataset
 from leafjax.checkpoint import read_config
+from leafjax.demos import bias_seed
 from leafjax.evaluate import evaluate_runs_at_steps
 
 
@@ -36,8 +37,9 @@ def fresh_dataset(run_dir: Path, data_seed: int, keep_bias: bool = False) -> Pat
         raise SystemExit(f"error: {run_dir} trained on given demos ({cfg.demos}): there is no config to record anew")
     if data_seed == cfg.data.seed:
         raise SystemExit(f"error: --data-seed {data_seed} is the seed {run_dir} trained on")
-    bias_seed = cfg.data.seed if cfg.data.bias_seed is None else cfg.data.bias_seed
-    data = dataclasses.replace(cfg.data, seed=data_seed, bias_seed=bias_seed if keep_bias else cfg.data.bias_seed)
+    data = dataclasses.replace(cfg.data, seed=data_seed)
+    if keep_bias:
+        data = dataclasses.replace(data, bias_seed=bias_seed(cfg.data))
     return record_dataset(dataclasses.replace(cfg, data=data))
 
 

@@ -45,6 +45,7 @@ FLAWS = {
     "mixed": "each demo draws one of the family's flaws",
 }
 _MIXABLE = ("perfect", "biased", "noisy", "truncated", "gesture")
+AIMS_WITH_BIAS = ("biased", "mixed")  # the flaws whose demos (some or all) aim with the dataset's offset
 SIZE_FIELDS = ("horizon", "obs_size", "action_size")  # metadata fields checked against the family's sizes()
 RECORD_CHUNK = 100  # tasks recorded per jitted call (one compile; the progress bar moves per chunk)
 
@@ -103,11 +104,15 @@ def bias_vector(key: jax.Array, length: float, dim: int) -> jax.Array:
     return length * v / jnp.linalg.norm(v)
 
 
+def bias_seed(cfg: DataConfig) -> int:
+    """The seed a dataset's offset direction is drawn from: ``cfg.bias_seed``, else ``cfg.seed``."""
+    return cfg.seed if cfg.bias_seed is None else cfg.bias_seed
+
+
 def dataset_bias(cfg: DataConfig, dim: int) -> jax.Array:
-    """The offset every ``biased`` demo of a dataset aims with, ``[dim]``: one direction per experiment,
-    drawn from ``cfg.bias_seed`` (default ``cfg.seed``)."""
-    seed = cfg.seed if cfg.bias_seed is None else cfg.bias_seed
-    return bias_vector(jax.random.split(jax.random.PRNGKey(seed), 4)[1], cfg.bias, dim)
+    """The offset every ``biased`` demo of a dataset aims with, ``[dim]``: one direction per experiment.
+    Its key is the second of the four ``generate`` splits from a seed (``bias_seed``)."""
+    return bias_vector(jax.random.split(jax.random.PRNGKey(bias_seed(cfg)), 4)[1], cfg.bias, dim)
 
 
 def bias_as_trained(trained: DataConfig, meta: dict, dim: int) -> bool | None:
@@ -115,10 +120,9 @@ def bias_as_trained(trained: DataConfig, meta: dict, dim: int) -> bool | None:
     the data a run trained on: False for another experiment's demonstrator, None where the dataset has no
     biased demos or records no config (given demos, say)."""
     recorded = meta.get("data_config")
-    if recorded is None or recorded.get("flaw") not in ("biased", "mixed"):
+    if recorded is None or recorded.get("flaw") not in AIMS_WITH_BIAS:
         return None
-    other = DataConfig(**{k: v for k, v in recorded.items() if k in {f.name for f in dataclasses.fields(DataConfig)}})
-    return bool(jnp.allclose(dataset_bias(other, dim), dataset_bias(trained, dim)))
+    return bool(jnp.allclose(dataset_bias(DataConfig(**recorded), dim), dataset_bias(trained, dim)))
 
 
 def noisy_action(action: jax.Array, key: jax.Array, std: jax.Array) -> jax.Array:
@@ -197,7 +201,7 @@ def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
     check_flaw(family, cfg.flaw)
     if not cfg.expert_speed > 0:
         raise DemoError(f"--data.expert-speed {cfg.expert_speed}: must be above 0 (1: the expert's own pace)")
-    key_tasks, _, key_flaw, key_demo = jax.random.split(jax.random.PRNGKey(cfg.seed), 4)
+    key_tasks, _, key_flaw, key_demo = jax.random.split(jax.random.PRNGKey(cfg.seed), 4)  # the 2nd: dataset_bias's
     bias = dataset_bias(cfg, family.goal_dim)
     tasks = jax.vmap(family.sample_task)(jax.random.split(key_tasks, cfg.n_tasks))
     shape = (cfg.n_tasks, cfg.n_demos)
