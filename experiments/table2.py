@@ -16,7 +16,8 @@ iterations (``PICK_LONG``).  Door's mixed-demos ``+cap125`` rows pay the reward'
 (the success line at 20), ``+cap125-step100`` with the meta lr a tenth after 100; ``+envs40`` rows
 take 40 episodes of each task's adapted policy per iteration (the authors' value), not 20, and ``+tasks2000``
 records 2000 tasks, not 1000; pick's ``+linear-envs40-long`` trains ``+linear-envs40`` on to 800, and
-``leaf-critic+long-envs40`` is ``+long`` with ENVS_40.  Each row's comment
+``leaf-critic+long-envs40`` is ``+long`` with ENVS_40, ``leaf-critic+envs40-step470`` that row with its
+step down at 470 of 700.  Each row's comment
 says what it was fixed from, before it trained.
 """
 
@@ -69,6 +70,17 @@ PICK_CRITIC_LONG = {**PICK_CRITIC, **PICK_LONG}
 # iterations at that rate are not indicated, while in pick leaf-metric's rows ENVS_40 ran ahead of the same
 # settings with 20 episodes in all but two of eighteen windows of 100 (README).  Every other setting is +long's.
 PICK_CRITIC_LONG_ENVS_40 = {**PICK_CRITIC_LONG, **ENVS_40}
+
+# Pick leaf-critic's fourth row: the third's settings with the meta lr a tenth from 470, not 600, and 700
+# iterations in all, so its 1-470 are the third row's and it resumes from the third row's iteration-470 state
+# (kept in git at 34c1750 as checkpoints/unfinished/table2/pick/leaf-critic+long-envs40).  Fixed on
+# 2026-12-24 before it trained, from the third row's training logs (its fold 4 and data seed 2 scored, the
+# reason for a fourth row; neither chosen from): at the full meta lr and 40 episodes per task its training
+# success per 10 iterations fell from 0.95, 0.90 and 0.92 over 461-470 to 0.60, 0.40 and 0.91 at its lowest
+# over 491-530, with approximate KLs up to 0.2-1.0, and recovered only after its step down at 600 (+long, at 20
+# episodes, had no such falls); 230 iterations after the step down, as the other rows' 170-200.  Its check on
+# new tasks is data seed 3's, which no pick row has been scored on.
+PICK_CRITIC_ENVS_40_STEP_470 = {**PICK_CRITIC_LONG_ENVS_40, "iterations": 700, "meta_lr_drop_at": 470}
 
 # Pick leaf-metric's fourth row: PICK_METRIC_LINEAR (its schedule, the step down at 430 of 600) with
 # ENVS_40.  Fixed on 2026-12-23 before it trained, from the second and third rows' training logs (no held-out
@@ -187,6 +199,8 @@ TABLE2 = Table(
             init_from={"pick": "meta-imitation"}, config={"pick": PICK_CRITIC_LONG}, variant="long"),
         Row("LeaF, learned critic, meta lr a tenth after 600 of 800, 40 episodes per task", "leaf-critic", {"pick": 100},
             init_from={"pick": "meta-imitation"}, config={"pick": PICK_CRITIC_LONG_ENVS_40}, variant="long-envs40"),
+        Row("LeaF, learned critic, 40 episodes per task, meta lr a tenth after 470 of 700", "leaf-critic", {"pick": 100},
+            init_from={"pick": "meta-imitation"}, config={"pick": PICK_CRITIC_ENVS_40_STEP_470}, variant="envs40-step470"),
         Row("LeaF, learned metric, from the meta-imitation run's whole procedure, 40 episodes per task", "leaf-metric",
             {"pick": 100}, init_from={"pick": "meta-imitation"}, config={"pick": PICK_METRIC_LINEAR_ENVS_40},
             variant="linear-envs40"),

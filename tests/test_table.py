@@ -165,6 +165,9 @@ def test_a_variant_row_has_its_own_key_run_dir_and_config():
     assert (critic_long.iterations, critic_long.meta_lr_drop_at) == (long.iterations, long.meta_lr_drop_at)
     critic_envs = table.cell_config(TABLE2, "pick", TABLE2.row("leaf-critic+long-envs40"), None)
     assert table.config_changes(critic_envs, critic_long) == ["envs_per_task"] and critic_envs.envs_per_task == 40
+    critic_470 = table.cell_config(TABLE2, "pick", TABLE2.row("leaf-critic+envs40-step470"), None)
+    assert table.config_changes(critic_470, critic_envs) == ["iterations", "meta_lr_drop_at"]
+    assert (critic_470.iterations, critic_470.meta_lr_drop_at, critic_470.meta_lr_drop) == (700, 470, 0.1)
     stepped = table.cell_config(TABLE2, "door", TABLE2.row("leaf-critic+mixed+cap125-step100"), None)
     assert table.config_changes(stepped, capped) == ["meta_lr_drop", "meta_lr_drop_at"] and stepped.data == mixed.data
     assert (stepped.meta_lr_drop_at, stepped.meta_lr_drop, stepped.door_progress_cap) == (100, 0.1, 1.25)
