@@ -117,10 +117,11 @@ def dataset_bias(cfg: DataConfig, dim: int) -> jax.Array:
 
 def bias_as_trained(trained: DataConfig, meta: dict, dim: int) -> bool | None:
     """Whether a recorded dataset's ``biased`` demos (its ``metadata.json``, ``meta``) aim with the offset of
-    the data a run trained on: False for another experiment's demonstrator, None where the dataset has no
-    biased demos or records no config (given demos, say)."""
+    the data a run trained on: False for another experiment's demonstrator, None where either has no biased
+    demos (Fig. 4's run, trained on perfect demos, has no offset to keep) or the dataset records no config
+    (given demos, say)."""
     recorded = meta.get("data_config")
-    if recorded is None or recorded.get("flaw") not in AIMS_WITH_BIAS:
+    if trained.flaw not in AIMS_WITH_BIAS or recorded is None or recorded.get("flaw") not in AIMS_WITH_BIAS:
         return None
     return bool(jnp.allclose(dataset_bias(DataConfig(**recorded), dim), dataset_bias(trained, dim)))
 

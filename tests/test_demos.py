@@ -106,6 +106,7 @@ def test_bias_as_trained_tells_another_experiments_demonstrator():
     assert demos.bias_as_trained(base, meta(dataclasses.replace(new_seed, flaw="mixed")), 2) is False
     assert demos.bias_as_trained(base, meta(dataclasses.replace(new_seed, flaw="noisy")), 2) is None
     assert demos.bias_as_trained(base, {}, 2) is None  # given demos record no config
+    assert demos.bias_as_trained(small("perfect"), meta(new_seed), 2) is None  # a run that trained on no offset
     old = {k: v for k, v in dataclasses.asdict(new_seed).items() if k != "bias_seed"}  # recorded before bias_seed
     assert demos.bias_as_trained(base, {"data_config": old}, 2) is False
 
