@@ -96,9 +96,10 @@ def recheck_cell(row: dict, episodes: int, out: Path) -> dict:
                   f"({time.perf_counter() - t:.0f} s)", file=sys.stderr, flush=True)
         per_seed.append({r["inner_steps"] > 0: r["successes"] for r in lines})
     adapted, alone = [s[True] for s in per_seed], [s[False] for s in per_seed]
-    v = verdict(tuple(row["pooled_ci95"]), adapted, alone, episodes, chance(row["family"]))
+    rate = chance(row["family"])
+    v = verdict(tuple(row["pooled_ci95"]), adapted, alone, episodes, rate)
     return dict(v, cell=row["cell"], table_rate=row["mean"], table_ci95=row["pooled_ci95"], adapted=adapted,
-                alone=alone, episodes=episodes, chance=chance(row["family"]))
+                alone=alone, episodes=episodes, chance=rate)
 
 
 def markdown(checks: list[dict], seconds: float) -> str:
