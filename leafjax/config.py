@@ -35,6 +35,11 @@ class DataConfig:
     expert_speed: float = 1.0
     """the demonstrator's pace: each action it commands is scaled by this (1: the scripted expert as
     is; below 1 a slower demonstrator, e.g. Fig. 5's paced like the paper's trained one, README)"""
+    expert_gain: float = 1.0
+    """scales the expert's feedback gain, for families whose expert has one (point_nav: 3/s on the
+    position error; others take only 1).  10 with ``expert_speed`` 1/3: the demonstrator commands its
+    top speed on each axis until the last step's error, which it closes in one step, so its approach
+    shows no slowing down before the goal (preset ``point_nav-perfect-slow-direct``, README)"""
     seed: int = 0
     """dataset seed (tasks, start states, flaw draws, noise; the bias direction too unless ``bias_seed``)"""
     bias_seed: int | None = None
@@ -169,7 +174,7 @@ def to_dict(cfg: Config) -> dict[str, Any]:
 
 # Fields added after datasets were named and table cells fingerprinted, at the value that leaves a
 # dataset or a run as it was before: identities leave them out there, so no old name or cell changes.
-ADDED_DATA_FIELDS = {"expert_speed": 1.0, "bias_seed": None}
+ADDED_DATA_FIELDS = {"expert_speed": 1.0, "bias_seed": None, "expert_gain": 1.0}
 ADDED_FIELDS = {"validation_fold": None, "door_progress_cap": 1.0}
 
 

@@ -176,15 +176,28 @@ def draw_flaw(family: TaskFamily, cfg: DataConfig, key: jax.Array, bias: jax.Arr
 
 
 # ---- recording ------------------------------------------------------------------------------
+def demonstrator(family: TaskFamily, gain: float = 1.0):
+    """The family's expert ``(state, task, aim_offset) -> action`` with its feedback gain times ``gain``."""
+    if gain == 1.0:
+        return family.expert
+    if not family.expert_has_gain:
+        raise DemoError(f"--data.expert-gain {gain:g}: {family.name}'s expert has no feedback gain to scale; use 1")
+    if not gain > 0:
+        raise DemoError(f"--data.expert-gain {gain:g}: must be above 0 (1: the expert's own gain)")
+    return functools.partial(family.expert, gain=gain)
+
+
 def record_demo(family: TaskFamily, task, flaw: DemoFlaw, key: jax.Array,
-                speed: float = 1.0) -> tuple[Demos, jax.Array]:
+                speed: float = 1.0, gain: float = 1.0) -> tuple[Demos, jax.Array]:
     """Rolls the (flawed) expert out for one episode of ``task``: ``Demos`` [T, ...] and success.
-    ``speed`` scales each action the demonstrator commands (its pace), before any action noise."""
+    ``speed`` scales each action the demonstrator commands (its pace), before any action noise;
+    ``gain`` its feedback gain (:func:`demonstrator`)."""
     key_reset, key_noise = jax.random.split(key)
     uses_gesture = hasattr(family, "gesture")
+    expert = demonstrator(family, gain)
 
     def body(state, key_t):
-        action = family.expert(state, task, flaw.aim_offset)
+        action = expert(state, task, flaw.aim_offset)
         if uses_gesture:
             action = jnp.where(flaw.gesture, family.gesture(state, task, flaw.aim_offset), action)
         action = noisy_action(speed * action, key_t, flaw.action_noise)
@@ -202,6 +215,7 @@ def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
     check_flaw(family, cfg.flaw)
     if not cfg.expert_speed > 0:
         raise DemoError(f"--data.expert-speed {cfg.expert_speed}: must be above 0 (1: the expert's own pace)")
+    demonstrator(family, cfg.expert_gain)  # a clear error before anything is recorded
     key_tasks, _, key_flaw, key_demo = jax.random.split(jax.random.PRNGKey(cfg.seed), 4)  # the 2nd: dataset_bias's
     bias = dataset_bias(cfg, family.goal_dim)
     tasks = jax.vmap(family.sample_task)(jax.random.split(key_tasks, cfg.n_tasks))
@@ -216,7 +230,7 @@ def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
                          flaws, perfect_flaw)
     keys = jnp.concatenate([jax.random.split(key_demo, shape),
                             jax.random.split(jax.random.fold_in(key_demo, 1), cfg.n_tasks)[:, None]], 1)
-    per_task = jax.vmap(lambda task, f, k: record_demo(family, task, f, k, cfg.expert_speed), in_axes=(None, 0, 0))
+    per_task = jax.vmap(lambda task, f, k: record_demo(family, task, f, k, cfg.expert_speed, cfg.expert_gain), in_axes=(None, 0, 0))
     record = jax.jit(jax.vmap(per_task))
 
     def record_tasks(idx):  # tasks idx: their flawed demos, then one perfect demo each

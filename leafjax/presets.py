@@ -43,6 +43,16 @@ PRESETS: dict[str, tuple[Config, str]] = {
         dataclasses.replace(_POINT_NAV_PERFECT, data=dataclasses.replace(_POINT_NAV_PERFECT.data, expert_speed=1 / 3)),
         "Fig. 5 paced like the paper: point_nav from perfect demos of a demonstrator at 1/3 the expert's pace",
     ),
+    # The same pace with 10x the expert's gain (30/s): at 1/3 pace it commands its top speed on each axis
+    # until the last step's error, which it closes in one 0.1 s step (time-optimal under the per-axis bound).
+    # Its approach never slows before the goal, so a truncated demo shows how to head for the goal but not
+    # where to stop; the P-controller's approach slows in proportion to the error all the way, which BC
+    # copies and extrapolates (README, Fig. 5).  The gain is the one that makes it time-optimal, not tuned
+    "point_nav-perfect-slow-direct": (
+        dataclasses.replace(_POINT_NAV_PERFECT,
+                            data=dataclasses.replace(_POINT_NAV_PERFECT.data, expert_speed=1 / 3, expert_gain=10.0)),
+        "Fig. 5 paced like the paper, time-optimal: the slow demonstrator heading for the goal at its top speed",
+    ),
     "point_nav-truncated": (
         Config(data=DataConfig(family="point_nav", flaw="truncated", steps_left=10), method="leaf-metric",
                iterations=200, **_FAST_2D),

@@ -152,6 +152,10 @@ class TaskFamily(Env, abc.ABC):
     def expert(self, state: State, task: Task, aim_offset: jax.Array) -> jax.Array:
         """A scripted expert's action.  ``aim_offset`` ([goal_dim]) shifts where it aims."""
 
+    expert_has_gain: bool = False
+    """True where ``expert`` also takes ``gain``, a multiplier on its feedback gain (a dataset's
+    ``expert_gain``)"""
+
     def effector(self, obs: jax.Array) -> jax.Array:
         """Where the end effector is in observations ``[..., obs]``: world positions ``[..., 3]`` (m).
         Optional: videos draw a demonstration's path with it (and skip the path without it)."""

@@ -86,7 +86,10 @@ class PointNav(TaskFamily):
         """The point's position ``[..., 3]``: the observation's first two entries, rescaled."""
         return on_plane(obs[..., :2] / OBS_SCALE, 0.01)
 
-    def expert(self, state, task: PointNavTask, aim_offset: jax.Array) -> jax.Array:
-        """P-control on the position error to ``goal + aim_offset``; settles there and halts."""
+    expert_has_gain = True
+
+    def expert(self, state, task: PointNavTask, aim_offset: jax.Array, gain: float = 1.0) -> jax.Array:
+        """P-control on the position error to ``goal + aim_offset``; settles there and halts.
+        ``gain`` scales ``EXPERT_GAIN``."""
         error = task.goal + aim_offset - state.pipeline_state.qpos
-        return jnp.clip(EXPERT_GAIN * error / MAX_SPEED, -1.0, 1.0)
+        return jnp.clip(gain * EXPERT_GAIN * error / MAX_SPEED, -1.0, 1.0)

@@ -13,6 +13,7 @@ import pytest
 from leafjax import demos
 from leafjax.config import DataConfig
 from tasks import make
+from tasks.point_nav import HALF_WIDTH
 
 
 @pytest.fixture(scope="module")
@@ -215,13 +216,14 @@ def test_dataset_name_changes_with_flaw_parameters():
     assert demos.dataset_name(small("biased")) != demos.dataset_name(small("biased", bias=0.05))
     assert demos.dataset_name(small("biased")) == demos.dataset_name(small("biased"))
     assert demos.dataset_name(small("biased")) != demos.dataset_name(small("biased", expert_speed=0.5))
+    assert demos.dataset_name(small("biased")) != demos.dataset_name(small("biased", expert_gain=10.0))
 
 
 def test_a_field_added_later_leaves_old_dataset_names_as_they_were():
-    """At their defaults, expert_speed and bias_seed are not in the hash: datasets recorded before them
-    keep their folders."""
+    """At their defaults, expert_speed, bias_seed and expert_gain are not in the hash: datasets recorded
+    before them keep their folders."""
     cfg = small("biased")
-    old = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("expert_speed", "bias_seed")}
+    old = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("expert_speed", "bias_seed", "expert_gain")}
     digest = hashlib.sha256(json.dumps({"schema_version": demos.SCHEMA_VERSION, **old}, sort_keys=True).encode())
     assert demos.dataset_name(cfg) == f"point_nav-biased-{digest.hexdigest()[:10]}"
 
@@ -240,6 +242,34 @@ def test_expert_speed_scales_every_commanded_action(family):
     assert moved(slow) < 0.5 * moved(full)
     with pytest.raises(demos.DemoError, match="expert-speed"):
         demos.generate(family, small(expert_speed=0.0))
+
+
+def test_expert_gain_makes_the_slow_demonstrator_head_for_the_goal_at_its_top_speed(family):
+    """Gain 10 at speed 1/3 (point_nav-perfect-slow-direct): action = (1/3) clip(100 e) for the error e
+    (m) to the goal, by hand from 3/s x 10 / 0.3 m/s; every axis is at the top speed 1/3 until it is within
+    1 cm, so the approach keeps its pace, where the P-controller at gain 1 (clip(10 e) / 3) slows from 10 cm
+    on.  Both end on the goal."""
+    task = family.sample_task(jax.random.PRNGKey(3))
+    flaw = demos._single_flaw("perfect", small(), jax.random.PRNGKey(1), jnp.zeros(2), family.horizon)
+    direct, ok_direct = demos.record_demo(family, task, flaw, jax.random.PRNGKey(2), speed=1 / 3, gain=10.0)
+    paced, ok_paced = demos.record_demo(family, task, flaw, jax.random.PRNGKey(2), speed=1 / 3)
+    error = task.goal - direct.obs[:, :2] * HALF_WIDTH  # obs positions are in units of the half-width
+    np.testing.assert_allclose(direct.actions, jnp.clip(100 * error, -1, 1) / 3, atol=1e-5)
+    far = jnp.abs(error) > 0.011  # axes more than a step's reach (1 cm) from the goal
+    assert bool(far[0].any())
+    np.testing.assert_allclose(jnp.abs(direct.actions)[far], 1 / 3, rtol=1e-5)
+    paced_error = task.goal - paced.obs[:, :2] * HALF_WIDTH
+    np.testing.assert_allclose(paced.actions, jnp.clip(10 * paced_error, -1, 1) / 3, atol=1e-5)
+    assert bool(((jnp.abs(paced.actions) < 0.3) & (jnp.abs(paced_error) > 0.011)).any())
+    assert bool(ok_direct) and bool(ok_paced)
+
+
+def test_expert_gain_needs_a_family_whose_expert_has_one():
+    reacher = make("reacher")
+    with pytest.raises(demos.DemoError, match="expert-gain 2.*no feedback gain"):
+        demos.generate(reacher, DataConfig(family="reacher", flaw="perfect", n_tasks=5, n_demos=1, expert_gain=2.0))
+    with pytest.raises(demos.DemoError, match="must be above 0"):
+        demos.demonstrator(make("point_nav"), 0.0)
 
 
 def test_two_runs_generating_the_same_dataset_at_once(tmp_path, monkeypatch):

@@ -439,7 +439,7 @@ def test_bookkeeping_counts_must_be_positive(tmp_path, capsys, flag):
 
 
 # ---- 6. fold leakage -------------------------------------------------------------------------
-def record_without_physics(family, task, flaw, key, speed=1.0):
+def record_without_physics(family, task, flaw, key, speed=1.0, gain=1.0):
     """``demos.record_demo`` minus the simulation: zero trajectories of the right shapes, masked as
     the flaw says.  Leakage is a property of task sampling and of the fold split, not of the
     trajectories, and simulating the gripper families costs minutes on a CPU."""

@@ -191,12 +191,14 @@ def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch)
     # a field added later leaves the hash as it was at its neutral value, and changes it otherwise
     before = {k: v for k, v in to_dict(dataclasses.replace(cfg, seed=0)).items()
               if k not in ("validation_fold", "door_progress_cap")}
-    before["data"] = {k: v for k, v in before["data"].items() if k not in ("expert_speed", "bias_seed")}
+    before["data"] = {k: v for k, v in before["data"].items() if k not in ("expert_speed", "bias_seed", "expert_gain")}
     assert cell["config"] == hashlib.sha256(json.dumps(before, indent=2, sort_keys=True).encode()).hexdigest()[:12]
     assert table.config_fingerprint(dataclasses.replace(cfg, validation_fold=0)) != cell["config"]
     assert table.config_fingerprint(dataclasses.replace(cfg, door_progress_cap=1.25)) != cell["config"]
     slow = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, expert_speed=0.5))
     assert table.config_fingerprint(slow) != cell["config"]
+    direct = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, expert_gain=10.0))
+    assert table.config_fingerprint(direct) != cell["config"]
     kept_bias = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, bias_seed=5))
     assert table.config_fingerprint(kept_bias) != cell["config"]
     assert "changed" in table.staleness(TINY, cell, iterations=7)  # the cell's config now has 7 iterations
