@@ -181,9 +181,10 @@ def demonstrator(family: TaskFamily, gain: float = 1.0):
     if gain == 1.0:
         return family.expert
     if not family.expert_has_gain:
-        raise DemoError(f"--data.expert-gain {gain:g}: {family.name}'s expert has no feedback gain to scale; use 1")
+        raise DemoError(f"expert gain {gain:g} (--data.expert-gain): {family.name}'s expert has no feedback gain to "
+                        "scale; use 1")
     if not gain > 0:
-        raise DemoError(f"--data.expert-gain {gain:g}: must be above 0 (1: the expert's own gain)")
+        raise DemoError(f"expert gain {gain:g} (--data.expert-gain): must be above 0 (1: the expert's own gain)")
     return functools.partial(family.expert, gain=gain)
 
 

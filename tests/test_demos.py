@@ -266,7 +266,7 @@ def test_expert_gain_makes_the_slow_demonstrator_head_for_the_goal_at_its_top_sp
 
 def test_expert_gain_needs_a_family_whose_expert_has_one():
     reacher = make("reacher")
-    with pytest.raises(demos.DemoError, match="expert-gain 2.*no feedback gain"):
+    with pytest.raises(demos.DemoError, match="expert gain 2 .*no feedback gain"):
         demos.generate(reacher, DataConfig(family="reacher", flaw="perfect", n_tasks=5, n_demos=1, expert_gain=2.0))
     with pytest.raises(demos.DemoError, match="must be above 0"):
         demos.demonstrator(make("point_nav"), 0.0)
