@@ -33,7 +33,7 @@ PRESETS: dict[str, tuple[Config, str]] = {
     # point at neither target, and picked the wrong one at 10 cm more often than a coin would (README, Fig. 4)
     "point_nav-perfect": (
         _POINT_NAV_PERFECT,
-        "Figs. 4 and 5: point_nav from perfect demos (every method ~100% in the paper)",
+        "Fig. 4 (and Fig. 5 with the scripted expert): point_nav from perfect demos (every method ~100% in the paper)",
     ),
     # The same with a demonstrator at a third of the scripted expert's pace: in success after a median 24
     # steps (p10 13, p90 37), not 7, nearer the paper's trained expert (about step 21 by its Fig. 5), so that
@@ -41,7 +41,7 @@ PRESETS: dict[str, tuple[Config, str]] = {
     # Set from the arrival times (1/2: median 16; 1/4: 33, and 8% never arrive), before any run on it
     "point_nav-perfect-slow": (
         dataclasses.replace(_POINT_NAV_PERFECT, data=dataclasses.replace(_POINT_NAV_PERFECT.data, expert_speed=1 / 3)),
-        "Fig. 5 paced like the paper: point_nav from perfect demos of a demonstrator at 1/3 the expert's pace",
+        "Fig. 5 probe: point_nav from perfect demos of a demonstrator at 1/3 the expert's pace",
     ),
     # The same pace with 10x the expert's gain (30/s): at 1/3 pace it commands its top speed on each axis
     # until the last step's error, which it closes in one 0.1 s step (time-optimal under the per-axis bound).
@@ -51,7 +51,7 @@ PRESETS: dict[str, tuple[Config, str]] = {
     "point_nav-perfect-slow-direct": (
         dataclasses.replace(_POINT_NAV_PERFECT,
                             data=dataclasses.replace(_POINT_NAV_PERFECT.data, expert_speed=1 / 3, expert_gain=10.0)),
-        "Fig. 5 paced like the paper, time-optimal: the slow demonstrator heading for the goal at its top speed",
+        "Fig. 5: perfect demos of the slow demonstrator made time-optimal (top speed until it is on the goal)",
     ),
     "point_nav-truncated": (
         Config(data=DataConfig(family="point_nav", flaw="truncated", steps_left=10), method="leaf-metric",
