@@ -78,8 +78,8 @@ def main(argv=None) -> None:
         demonstrator(family, args.gain)
     except DemoError as e:
         p.error(str(e))
-    pace = ", ".join(f"{what} {v:g}" for what, v in (("speed", args.speed), ("gain", args.gain)) if v != 1)
-    pace = f" at {pace}" if pace else ""
+    changed = [(what, v) for what, v in (("speed", args.speed), ("gain", args.gain)) if v != 1]  # in names and titles
+    pace = " at " + ", ".join(f"{what} {v:g}" for what, v in changed) if changed else ""
     rows, lines = [], [
         f"{args.family}: the expert{pace} + noise x N(0, 1) on each "
         f"action component, {args.episodes} episodes each "
@@ -95,8 +95,7 @@ def main(argv=None) -> None:
                      f"| {first['median']:g} [{first['p10']:g}, {first['p90']:g}] "
                      f"| {row['mean_return']:.1f} | {time.perf_counter() - t:.0f} |")
         print(lines[-1], flush=True)
-    name = f"expert_noise_{args.family}" + "".join(f"_{what}{v:.3g}" for what, v in (("speed", args.speed), ("gain", args.gain))
-                                                   if v != 1)
+    name = f"expert_noise_{args.family}" + "".join(f"_{what}{v:.3g}" for what, v in changed)
     write(name, {"family": args.family, "seed": args.seed, "speed": args.speed, "gain": args.gain, "rows": rows},
           "\n".join(lines) + "\n", quiet=True)
     print("wrote", RESULTS / f"{name}.md")
