@@ -10,13 +10,18 @@ from leafjax.config import Config, DataConfig
 # the authors' 40 / 100 (measured to learn point_nav in minutes on 2 cores; see README).
 _FAST_2D = dict(hidden=(64, 64), envs_per_task=20, n_meta=20)
 
-# GPU settings for the 3D families (horizon 100): the authors' 4x64 policy and 20 tasks per
-# meta-batch, fewer meta-updates per rollout batch (20, not 100) so an iteration stays short.
-# No entropy bonus: under AdamW its constant gradient drove the policy's entropy up in every
-# door-gesture LeaF run (1.8 -> 3.0-4.5 over 190-330 iterations, on the H100) while training
-# success fell from its peak (leaf-critic seed 1: 0.99 -> 0.53); they learned at their initial noise.
-_GPU_3D = dict(hidden=(64, 64, 64, 64), tasks_per_batch=20, envs_per_task=20, n_meta=20, iterations=600,
-               entropy_coef=0.0)
+# GPU settings for the 3D families (horizon 100): the authors' 4x64 policy, 20 tasks per meta-batch and 40
+# episodes per task, 20 meta-updates per rollout batch (not 100) so an iteration stays short.
+# - No entropy bonus: under AdamW its constant gradient drove the policy's entropy up in every door LeaF run.
+# - The meta lr decays (cosine, to a tenth over the run) rather than stepping down at an iteration: door runs
+#   learned by iteration 50-150 and then swung (KL spikes to 0.5-1.0 at a constant rate), and a step at a
+#   fixed iteration assumes when a seed starts learning (docs/experiment-log.md).
+# - 40 episodes per task (the authors' value) halve the noise of each task's advantages.
+_GPU_3D = dict(hidden=(64, 64, 64, 64), tasks_per_batch=20, envs_per_task=40, n_meta=20, iterations=400,
+               entropy_coef=0.0, meta_lr_final=0.1)
+# The door reward pays progress to 25 cm, past the 20 cm of success: capped at 20 cm, the misses of every
+# learned door policy stopped at 18-20 cm, where the reward stopped paying (docs/experiment-log.md).
+_DOOR = dict(door_progress_cap=1.25)
 
 _POINT_NAV_PERFECT = Config(data=DataConfig(family="point_nav", flaw="perfect"), method="leaf-metric", iterations=200,
                             policy="slots", inner_min_action=0.1, **_FAST_2D)
@@ -71,11 +76,11 @@ PRESETS: dict[str, tuple[Config, str]] = {
         "Table 1, reacher: LeaF from demos biased by 10 cm",
     ),
     "door-gesture": (
-        Config(data=DataConfig(family="door", flaw="gesture"), method="leaf-metric", **_GPU_3D),
+        Config(data=DataConfig(family="door", flaw="gesture"), method="leaf-critic", **_GPU_3D, **_DOOR),
         "Table 2, door: LeaF from demos that hover before the goal door's handle",
     ),
     "door-mixed": (
-        Config(data=DataConfig(family="door", flaw="mixed"), method="leaf-critic", **_GPU_3D),
+        Config(data=DataConfig(family="door", flaw="mixed"), method="leaf-critic", **_GPU_3D, **_DOOR),
         "Table 2, door: LeaF (critic) from mixed demos (each perfect/biased/noisy/truncated/gesture)",
     ),
     "pick-gesture": (
@@ -83,7 +88,7 @@ PRESETS: dict[str, tuple[Config, str]] = {
         "Table 2, pick: LeaF from demos that hover 5 cm above the goal box",
     ),
     "mixed-mixed": (
-        Config(data=DataConfig(family="mixed", flaw="mixed"), method="leaf-critic", **_GPU_3D),
+        Config(data=DataConfig(family="mixed", flaw="mixed"), method="leaf-critic", **_GPU_3D, **_DOOR),
         "the mixed scene (3 doors, 3 boxes, six tasks) from mixed demos",
     ),
     "tiny": (

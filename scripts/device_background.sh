@@ -5,7 +5,7 @@
 # each command there under setsid (logs/NAME.log, its exit status in logs/NAME.rc); every call (the
 # first, and later ones on the warm machine) then watches them until all have stopped or BUDGET is
 # nearly spent, printing each minute how many meta-iterations each run dir holds and the GPU's
-# utilisation, and tars the logs and the run dirs (results/runs; each seed's last checkpoint) under $OUT as
+# utilisation, and tars the logs, the run dirs (results/runs; each seed's last checkpoint) and results/seeds under $OUT as
 # bg.tgz.part-aa, -ab, ... (`cat bg.tgz.part-* | tar xz` here).
 source scripts/device_lib.sh
 BG=${BG:-/tmp/bg}
@@ -37,6 +37,6 @@ keep=$(for d in $(find results/runs -type d -name 'seed*' 2>/dev/null); do
          find "$d" -path "$d/checkpoints" -prune -o -type f -print
          last=$(ls "$d/checkpoints" 2>/dev/null | sort -n | tail -1)
          [ -n "$last" ] && echo "$d/checkpoints/$last"
-       done; find results/runs -name train.json -not -path '*/seed*/*' 2>/dev/null)
+       done; find results/runs -name train.json -not -path '*/seed*/*' 2>/dev/null; find results/seeds -type f 2>/dev/null)
 tar czf - logs $keep | split -b 15M - "$OUT/bg.tgz.part-"
 ls -la "$OUT"

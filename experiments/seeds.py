@@ -1,0 +1,163 @@
+"""Fresh seeds of a preset, trained by the preset alone and scored once (docs/protocol.md).
+
+    python -m experiments.seeds --preset door-gesture --seeds 100 101 102 103 104
+    python -m experiments.seeds --preset door-gesture --seeds 0 1 2 --validation-fold 3   # development
+
+Each seed's config is ``get_preset(P)`` with only its seed changed (and, for development, the
+validation fold kept out of training).  The seeds train as one vmapped run under
+``results/runs/recipes/P/seedS`` (``--stage train``, resumable across calls), then each is evaluated
+once on the held-out fold (or the validation fold), with the same checkpoint's ``--inner-steps 0``
+control beside it (``--stage eval``).  The result is ``results/seeds/P.json`` (development:
+``results/seeds/validation/P.json``) and a summary table of every preset scored so far.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from pathlib import Path
+
+from experiments import common
+from experiments.common import aggregate, device, record_dataset
+from experiments.table import config_fingerprint, read_train_record, train_recorded, train_wall
+from leafjax import progress
+from leafjax.config import Config
+from leafjax.evaluate import evaluate_runs_at_steps
+from leafjax.presets import get_preset, run_config_changes
+from leafjax.trainer import train_folds
+
+# The bar each cell's every seed must reach (issue #60; the paper's figure less sampling slack):
+# 0.95, but 0.90 where the paper itself reports 90 (reacher) or gives no figure (the mixed scene).
+BAR = {"reacher-biased": 0.90, "mixed-mixed": 0.90}
+DEFAULT_BAR = 0.95
+# The unadapted theta must not do the task by itself: at most this success with no inner step
+# (a random one of three doors or boxes is 1/3).
+CONTROL_BAR = 0.40
+
+
+def seed_config(preset: str, seed: int, validation_fold: int | None) -> Config:
+    """``get_preset(preset)`` with only ``seed`` changed (and the validation fold, for development)."""
+    cfg = dataclasses.replace(get_preset(preset), seed=seed)
+    return cfg if validation_fold is None else dataclasses.replace(cfg, validation_fold=validation_fold)
+
+
+def run_root(runs: Path, preset: str, validation_fold: int | None) -> Path:
+    return runs / (preset if validation_fold is None else f"{preset}-validation{validation_fold}")
+
+
+def result_path(out: Path, preset: str, validation_fold: int | None) -> Path:
+    return (out if validation_fold is None else out / "validation") / f"{preset}.json"
+
+
+def bar(preset: str) -> float:
+    return BAR.get(preset, DEFAULT_BAR)
+
+
+def seed_record(adapted: dict, control: dict) -> dict:
+    """One seed's line of the result: its adapted success and the unadapted control's."""
+    return {
+        "seed": adapted["train_seed"],
+        "checkpoint_iteration": adapted["checkpoint_iteration"],
+        "successes": adapted["successes"],
+        "episodes": adapted["episodes"],
+        "success_rate": adapted["success_rate"],
+        "ci95": adapted["ci95"],
+        "control": {"successes": control["successes"], "success_rate": control["success_rate"]},
+    }
+
+
+def verdict(preset: str, seeds: list[dict]) -> dict:
+    """Whether every seed reached the preset's bar and every control stayed at or under CONTROL_BAR."""
+    below = [s["seed"] for s in seeds if s["success_rate"] < bar(preset)]
+    controls = [s["seed"] for s in seeds if s["control"]["success_rate"] > CONTROL_BAR]
+    return {"bar": bar(preset), "control_bar": CONTROL_BAR, "seeds_below_bar": below,
+            "controls_above_bar": controls, "passes": not below and not controls}
+
+
+def evaluate(preset: str, dirs: list[Path], cfg: Config, episodes: int, root: Path) -> dict:
+    """Each seed once on the fold it is scored on, adapted and with no inner step, in one program."""
+    fold = cfg.heldout_fold if cfg.validation_fold is None else cfg.validation_fold
+    adapted, control = evaluate_runs_at_steps(dirs, [None, 0], fold=fold, episodes=episodes, log=lambda *_: None)
+    seeds = [seed_record(a, c) for a, c in zip(adapted, control)]
+    record = read_train_record(root) or {}
+    return {
+        "preset": preset,
+        "config_fingerprint": config_fingerprint(cfg),
+        "fold": fold,
+        "validation": cfg.validation_fold is not None,
+        "train_folds": train_folds(cfg),
+        "iterations": cfg.iterations,
+        "seeds": seeds,
+        "summary": aggregate(seeds),
+        "control_summary": aggregate([s["control"] | {"episodes": s["episodes"]} for s in seeds]),
+        **verdict(preset, seeds),
+        "train_devices": record.get("devices", []),
+        "train_wall_s": round(train_wall(root, record), 1) if record else None,
+        "eval_device": device(),
+    }
+
+
+def summary_table(folder: Path) -> str:
+    """A markdown table of every result in ``folder``: each seed's held-out success and control."""
+    rows = ["| preset | fold | bar | seeds: success (control) | mean [seed t-interval] [pooled Wilson] | passes |",
+            "|---|---|---|---|---|---|"]
+    for path in sorted(folder.glob("*.json")):
+        r = json.loads(path.read_text())
+        per_seed = ", ".join(f"{s['seed']}: {s['success_rate']:.3f} ({s['control']['success_rate']:.3f})"
+                             for s in r["seeds"])
+        agg = r["summary"]
+        rows.append(f"| {r['preset']} | {r['fold']} | {r['bar']} | {per_seed} | {agg['mean']:.3f} "
+                    f"{agg['seed_ci95']} {agg['pooled_ci95']} | {'yes' if r['passes'] else 'no'} |")
+    return "\n".join(rows) + "\n"
+
+
+def write_result(path: Path, result: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(result, indent=2) + "\n")
+    (path.parent / "summary.md").write_text(summary_table(path.parent))
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m experiments.seeds", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--preset", required=True)
+    p.add_argument("--seeds", type=int, nargs="+", default=[100, 101, 102, 103, 104])
+    p.add_argument("--validation-fold", type=int, default=None,
+                   help="development: keep this fold out of training and score on it (docs/protocol.md)")
+    p.add_argument("--stage", choices=["all", "data", "train", "eval"], default="all")
+    p.add_argument("--episodes", type=int, default=200)
+    p.add_argument("--runs", type=Path, default=Path("results/runs/recipes"), help="where the run dirs go")
+    p.add_argument("--out", type=Path, default=None, help="where the JSON goes (default results/seeds)")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    return p
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    progress.set_quiet(args.quiet)
+    out = args.out or common.RESULTS / "seeds"
+    cfgs = [seed_config(args.preset, s, args.validation_fold) for s in args.seeds]
+    cfg = cfgs[0]
+    train_folds(cfg)  # a bad --validation-fold fails before anything is recorded
+    root = run_root(args.runs, args.preset, args.validation_fold)
+    dirs = [root / f"seed{s}" for s in args.seeds]
+    for d, c in zip(dirs, cfgs):
+        diff = run_config_changes(d, c, ignore=())
+        if diff:
+            raise SystemExit(f"{d} holds a run with another config ({', '.join(diff)}): not this preset's seed")
+    if args.stage == "data":
+        print(record_dataset(cfg))
+        return 0
+    if args.stage in ("all", "train"):
+        train_recorded(cfg, args.seeds, root, quiet=args.quiet)
+    if args.stage in ("all", "eval"):
+        result = evaluate(args.preset, dirs, cfg, args.episodes, root)
+        path = result_path(out, args.preset, args.validation_fold)
+        write_result(path, result)
+        print((path.parent / "summary.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
