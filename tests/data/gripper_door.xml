@@ -1,0 +1,91 @@
+<mujoco model="gripper_3doors_0boxes">
+  <compiler angle="radian" autolimits="true"/>
+  <option timestep="0.02" iterations="4" ls_iterations="8" integrator="Euler" cone="elliptic" impratio="10">
+    <flag eulerdamp="disable"/>
+  </option>
+  <default>
+    <geom contype="0" conaffinity="0"/>
+  </default>
+  <visual><global offwidth="640" offheight="480"/></visual>
+  <worldbody>
+    <light pos="0 -0.5 1.5" dir="0 0.3 -1"/>
+    <geom name="table" type="plane" size="0.7 0.6 0.01" rgba="0.85 0.85 0.8 1"/>
+    <body name="hand" gravcomp="1">
+      <joint name="hand_x" type="slide" axis="1 0 0" range="-0.5 0.5"/>
+      <joint name="hand_y" type="slide" axis="0 1 0" range="-0.35 0.35"/>
+      <joint name="hand_z" type="slide" axis="0 0 1" range="0.009000000000000001 0.35"/>
+      <geom type="box" size="0.062 0.008 0.012" pos="0 -0.031 0" mass="0.3" rgba="0.3 0.4 0.8 1"/>
+      <body name="finger_l" pos="-0.05 0 0" gravcomp="1">
+        <joint name="finger_l" type="slide" axis="1 0 0" range="0 0.042"/>
+        <geom name="finger_l" type="capsule" size="0.008 0.015" zaxis="0 1 0" mass="0.05" rgba="0.3 0.3 0.35 1"/>
+      </body>
+      <body name="finger_r" pos="0.05 0 0" gravcomp="1">
+        <joint name="finger_r" type="slide" axis="-1 0 0" range="0 0.042"/>
+        <geom name="finger_r" type="capsule" size="0.008 0.015" zaxis="0 1 0" mass="0.05" rgba="0.3 0.3 0.35 1"/>
+      </body>
+    </body>
+    <body name="door0_frame" pos="-0.45499998331069946 0.30000001192092896 0.0">
+      <geom type="box" size="0.01 0.02 0.125" pos="-0.01 0.01 0.125" rgba="0.4 0.3 0.2 1"/>
+      <body name="door0">
+        <joint name="door0" type="hinge" axis="0 0 -1" range="0 1.75" damping="0.1"/>
+        <geom name="door0_panel" type="box" size="0.13 0.01 0.125"
+              pos="0.13 0.01 0.125" mass="0.5" rgba="0.75 0.6 0.4 1"/>
+        <geom type="box" size="0.006 0.03 0.006" pos="0.22 -0.03 0.16" mass="0" rgba="0.3 0.3 0.3 1"/>
+        <geom type="box" size="0.006 0.03 0.006" pos="0.22 -0.03 0.07999999999999999" mass="0" rgba="0.3 0.3 0.3 1"/>
+        <body name="door0_handle" pos="0.22 -0.06 0.12">
+          <joint name="door0_handle" type="hinge" axis="0 0 1" armature="0.0001"/>
+          <geom name="door0_handle" type="capsule" size="0.01 0.04" mass="0.02" rgba="0.2 0.2 0.2 1"/>
+        </body>
+      </body>
+    </body>
+    <body name="door1_frame" pos="-0.12999999523162842 0.30000001192092896 0.0">
+      <geom type="box" size="0.01 0.02 0.125" pos="-0.01 0.01 0.125" rgba="0.4 0.3 0.2 1"/>
+      <body name="door1">
+        <joint name="door1" type="hinge" axis="0 0 -1" range="0 1.75" damping="0.1"/>
+        <geom name="door1_panel" type="box" size="0.13 0.01 0.125"
+              pos="0.13 0.01 0.125" mass="0.5" rgba="0.75 0.6 0.4 1"/>
+        <geom type="box" size="0.006 0.03 0.006" pos="0.22 -0.03 0.16" mass="0" rgba="0.3 0.3 0.3 1"/>
+        <geom type="box" size="0.006 0.03 0.006" pos="0.22 -0.03 0.07999999999999999" mass="0" rgba="0.3 0.3 0.3 1"/>
+        <body name="door1_handle" pos="0.22 -0.06 0.12">
+          <joint name="door1_handle" type="hinge" axis="0 0 1" armature="0.0001"/>
+          <geom name="door1_handle" type="capsule" size="0.01 0.04" mass="0.02" rgba="0.2 0.2 0.2 1"/>
+        </body>
+      </body>
+    </body>
+    <body name="door2_frame" pos="0.19500000774860382 0.30000001192092896 0.0">
+      <geom type="box" size="0.01 0.02 0.125" pos="-0.01 0.01 0.125" rgba="0.4 0.3 0.2 1"/>
+      <body name="door2">
+        <joint name="door2" type="hinge" axis="0 0 -1" range="0 1.75" damping="0.1"/>
+        <geom name="door2_panel" type="box" size="0.13 0.01 0.125"
+              pos="0.13 0.01 0.125" mass="0.5" rgba="0.75 0.6 0.4 1"/>
+        <geom type="box" size="0.006 0.03 0.006" pos="0.22 -0.03 0.16" mass="0" rgba="0.3 0.3 0.3 1"/>
+        <geom type="box" size="0.006 0.03 0.006" pos="0.22 -0.03 0.07999999999999999" mass="0" rgba="0.3 0.3 0.3 1"/>
+        <body name="door2_handle" pos="0.22 -0.06 0.12">
+          <joint name="door2_handle" type="hinge" axis="0 0 1" armature="0.0001"/>
+          <geom name="door2_handle" type="capsule" size="0.01 0.04" mass="0.02" rgba="0.2 0.2 0.2 1"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <tendon>
+    <fixed name="grip"><joint joint="finger_l" coef="0.5"/><joint joint="finger_r" coef="0.5"/></fixed>
+  </tendon>
+  <equality>
+    <joint joint1="finger_l" joint2="finger_r"/>
+  </equality>
+  <contact>
+    <pair geom1="finger_l" geom2="door0_handle" condim="3" friction="1 1 0.005 0.0001 0.0001"/>
+    <pair geom1="finger_r" geom2="door0_handle" condim="3" friction="1 1 0.005 0.0001 0.0001"/>
+    <pair geom1="finger_l" geom2="door1_handle" condim="3" friction="1 1 0.005 0.0001 0.0001"/>
+    <pair geom1="finger_r" geom2="door1_handle" condim="3" friction="1 1 0.005 0.0001 0.0001"/>
+    <pair geom1="finger_l" geom2="door2_handle" condim="3" friction="1 1 0.005 0.0001 0.0001"/>
+    <pair geom1="finger_r" geom2="door2_handle" condim="3" friction="1 1 0.005 0.0001 0.0001"/>
+  </contact>
+  <actuator>
+    <general name="vx" joint="hand_x" ctrlrange="-1 1" gainprm="10.0" biastype="affine" biasprm="0 0 -20.0"/>
+    <general name="vy" joint="hand_y" ctrlrange="-1 1" gainprm="10.0" biastype="affine" biasprm="0 0 -20.0"/>
+    <general name="vz" joint="hand_z" ctrlrange="-1 1" gainprm="10.0" biastype="affine" biasprm="0 0 -20.0"/>
+    <general name="grip" tendon="grip" ctrlrange="-1 1" gainprm="3.0" biastype="affine"
+             biasprm="3.0 -100.0 -4.5"/>
+  </actuator>
+</mujoco>
