@@ -60,7 +60,7 @@ def check_name(kind: str, name: str, valid) -> None:
 @functools.cache
 def make(name: str, **options) -> TaskFamily:
     """The (cached, immutable) family called ``name``; ``options`` go to its constructor (the gripper
-    families' ``door_progress_cap``, the reward's)."""
+    families take a ``config`` or fields of it, e.g. ``door_progress_cap``)."""
     check_name("task family", name, FAMILIES)
     return FAMILIES[name][0](**options)
 

@@ -19,6 +19,7 @@ import pytest
 
 from leafjax.demos import N_FOLDS, fold_of
 from tasks import gripper as G
+from tasks import gripper_scene as S
 from tasks.check import rollout_policy
 from tasks.registry import make
 
@@ -77,9 +78,9 @@ def _packed_right_layout(n_doors):
     """The doors pushed as far right and as deep as ``door_layout`` goes: far from the MJCF's
     mean layout (hinge frames 4.5 to 13.5 cm right and 3 cm deeper), the last handle near the
     workspace's edge."""
-    shift = jnp.full((n_doors,), G._door_row_slack(n_doors))
-    y = jnp.full((n_doors,), G.DOOR_Y + G.DOOR_Y_JITTER)
-    return jnp.stack([G._door_row_x(shift), y, jnp.zeros(n_doors)], -1)
+    shift = jnp.full((n_doors,), S._door_row_slack(n_doors))
+    y = jnp.full((n_doors,), S.DOOR_Y + S.DOOR_Y_JITTER)
+    return jnp.stack([S._door_row_x(shift), y, jnp.zeros(n_doors)], -1)
 
 
 def _scenarios(name, family, key):
@@ -116,8 +117,8 @@ def _scenarios(name, family, key):
         # layout that is not the model's default.
         task = task.replace(door_pos=_packed_right_layout(family.n_doors))
         handle = np.asarray(family.handle_closed(task)[2])
-        arc = np.asarray(G._rot_open(jnp.broadcast_to(jnp.array(G.HANDLE_OFFSET), (30, 3)), jnp.linspace(0, 0.6, 30)))
-        arc = arc + handle - np.array(G.HANDLE_OFFSET)
+        arc = np.asarray(S._rot_open(jnp.broadcast_to(jnp.array(S.HANDLE_OFFSET), (30, 3)), jnp.linspace(0, 0.6, 30)))
+        arc = arc + handle - np.array(S.HANDLE_OFFSET)
         front = handle - [0, G.PRE_GRASP, 0]
         for grip, label in ((1.0, "pull_closed"), (-1.0, "pull_open")):
             out.append(
@@ -190,14 +191,14 @@ def test_expert_succeeds_and_gesture_does_not(name):
 
 
 def test_pick_reward_pays_the_placed_bonus_exactly_while_success_holds():
-    """The expert's reward jumps by PLACED_BONUS at the step its success starts (the distance terms
-    move by far less in one step) and stays without such a jump while success holds."""
-    _, labels, _, rollout = _results("pick")
+    """The expert's reward jumps by ``placed_bonus`` at the step its success starts (the distance
+    terms move by far less in one step) and stays without such a jump while success holds."""
+    family, labels, _, rollout = _results("pick")
     experts = _episodes(labels, "expert")
     success, reward = rollout.success[experts], rollout.reward[experts]
     jump, on = np.diff(reward, axis=1), np.diff(success, axis=1)
     assert (on > 0).any(), "no expert episode reached success"
-    assert (jump[on > 0] > G.PLACED_BONUS - 0.05).all(), jump[on > 0]
+    assert (jump[on > 0] > family.config.placed_bonus - 0.05).all(), jump[on > 0]
     assert (np.abs(jump[(on == 0) & (success[:, 1:] > 0)]) < 0.05).all()
 
 
@@ -221,10 +222,10 @@ def test_closed_gripper_carries_box_and_open_one_does_not():
             assert lift > 0.08, lift
             assert np.linalg.norm(objects[-1, 0] - pos[-1]) < 0.015
             # the closed fingers stopped on the box: its width, inside box_in_hand's squeeze window
-            assert G.CLOSURE_ON_BOX - G.BOX_SQUEEZE[0] < closure < G.CLOSURE_ON_BOX + G.BOX_SQUEEZE[1], closure
+            assert S.CLOSURE_ON_BOX - S.BOX_SQUEEZE[0] < closure < S.CLOSURE_ON_BOX + S.BOX_SQUEEZE[1], closure
         else:
             assert abs(lift) < 0.01, lift
-            assert closure < G.FINGERS_OPEN, closure
+            assert closure < S.FINGERS_OPEN, closure
 
 
 def test_pulled_handle_opens_its_door_only_at_a_non_default_layout():
@@ -260,18 +261,18 @@ def test_observation_shows_each_tasks_door_layout():
 def test_door_layouts_do_not_overlap_and_keep_handles_in_the_workspace():
     """Over many layouts (and the extremes): panels left to right at least DOOR_GAP apart inside
     DOOR_ROW, and every handle inside the workspace from closed to the expert's pull angle."""
-    n = G.N_DOORS
-    sampled = jax.vmap(lambda k: G.door_layout(k, n))(jax.random.split(jax.random.PRNGKey(0), 2000))
-    left_packed = _packed_right_layout(n).at[:, 0].add(-G._door_row_slack(n))
+    n = S.N_DOORS
+    sampled = jax.vmap(lambda k: S.door_layout(k, n))(jax.random.split(jax.random.PRNGKey(0), 2000))
+    left_packed = _packed_right_layout(n).at[:, 0].add(-S._door_row_slack(n))
     layouts = np.concatenate([np.asarray(sampled), np.stack([_packed_right_layout(n), left_packed])])
     edges = layouts[:, :, 0]
-    assert (np.diff(edges, axis=1) >= G.DOOR_WIDTH + G.DOOR_GAP - 1e-6).all()
-    assert edges.min() >= G.DOOR_ROW[0] - 1e-6 and edges.max() + G.DOOR_WIDTH <= G.DOOR_ROW[1] + 1e-6
-    assert np.abs(layouts[:, :, 1] - G.DOOR_Y).max() <= G.DOOR_Y_JITTER + 1e-6
+    assert (np.diff(edges, axis=1) >= S.DOOR_WIDTH + S.DOOR_GAP - 1e-6).all()
+    assert edges.min() >= S.DOOR_ROW[0] - 1e-6 and edges.max() + S.DOOR_WIDTH <= S.DOOR_ROW[1] + 1e-6
+    assert np.abs(layouts[:, :, 1] - S.DOOR_Y).max() <= S.DOOR_Y_JITTER + 1e-6
     angles = jnp.linspace(0.0, G.DOOR_OPEN_ANGLE, 8)
-    arc = np.asarray(G._rot_open(jnp.broadcast_to(jnp.array(G.HANDLE_OFFSET), (8, 3)), angles))
+    arc = np.asarray(S._rot_open(jnp.broadcast_to(jnp.array(S.HANDLE_OFFSET), (8, 3)), angles))
     handles = layouts[:, :, None, :] + arc  # [layouts, doors, angles, 3]
-    for axis, (low, high) in enumerate(G.WORKSPACE):
+    for axis, (low, high) in enumerate(S.WORKSPACE):
         assert low <= handles[..., axis].min() and handles[..., axis].max() <= high, axis
 
 
@@ -323,7 +324,7 @@ def test_door_progress_cap_pays_the_opening_past_success_up_to_the_cap():
     assert door.door_progress_cap == 1.0 and capped.door_progress_cap == 1.25
     task = dataclasses.replace(door.sample_task(jax.random.PRNGKey(0)), goal_idx=jnp.int32(1))
     data = door.init_data(jax.random.PRNGKey(1), task)
-    radius = np.hypot(*G.HANDLE_OFFSET[:2])  # the handle's distance from its hinge axis
+    radius = np.hypot(*S.HANDLE_OFFSET[:2])  # the handle's distance from its hinge axis
     action = jnp.zeros(4)
     for shift, extra in ((0.10, 0.0), (0.22, 0.2), (0.30, 0.5)):
         angle = 2 * np.arcsin(shift / (2 * radius))

@@ -18,6 +18,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from tasks import gripper_scene as S
+from tasks.gripper import Door, GripperConfig
 from tasks.registry import make
 
 DATA = Path(__file__).parent / "data"
@@ -96,3 +98,28 @@ def test_trajectory_is_the_one_the_datasets_were_recorded_with(name):
     for k in expected:
         np.testing.assert_array_equal(got[k], expected[k], err_msg=k)
     assert np.abs(np.diff(got["qpos"], axis=0)).max() > 0.01  # the actions did move the hand
+
+
+def test_scene_file_agrees_with_the_constants_the_rewards_and_experts_use():
+    model = mujoco.MjModel.from_xml_path(str(S.SCENE_FILE))
+    for axis, name in enumerate(("hand_x", "hand_y", "hand_z")):
+        assert tuple(model.joint(name).range) == S.WORKSPACE[axis]
+    assert model.joint("finger_l").range[1] == model.joint("finger_r").range[1] == S.FINGER_TRAVEL
+    assert model.body("finger_r").pos[0] == -model.body("finger_l").pos[0] == S.FINGER_OPEN
+    assert tuple(model.geom("finger_l").size[:2]) == (S.FINGER_RADIUS, S.FINGER_HALF)
+    for vel in ("vx", "vy", "vz"):
+        assert model.actuator(vel).gainprm[0] == S.HAND_KV * S.MAX_SPEED and model.actuator(vel).biasprm[2] == -S.HAND_KV
+    for i in range(S.N_DOORS):
+        assert 2 * model.geom(f"door{i}_panel").size[0] == S.DOOR_WIDTH
+        assert tuple(model.body(f"door{i}_handle").pos) == S.HANDLE_OFFSET
+        assert tuple(model.geom(f"door{i}_handle").size[:2]) == (S.HANDLE_RADIUS, S.HANDLE_HALF)
+    for j in range(S.N_BOXES):
+        assert tuple(model.geom(f"box{j}").size) == (S.BOX_HALF,) * 3
+        assert model.body(f"box{j}").mass[0] == S.BOX_MASS and model.body(f"box{j}").pos[0] == S.BOX_COLUMNS[j]
+
+
+def test_a_family_carries_its_config_overrides():
+    assert make("door").config == Door.default_config() == GripperConfig()
+    capped = make("door", door_progress_cap=1.25)
+    assert capped.config == GripperConfig(door_progress_cap=1.25) and capped.door_progress_cap == 1.25
+    assert make("pick", config=GripperConfig(pick_radius=0.03)).config.pick_radius == 0.03
