@@ -37,9 +37,10 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str]) -> int:
-    from leafjax import progress
+    from leafjax import compile_cache, progress
     from leafjax.evaluate import evaluate_runs_at_steps
 
+    compile_cache.enable()  # on by default: docs/speed.md
     args = parser().parse_args(argv)
     progress.set_quiet(args.quiet)
     if args.video:

@@ -22,10 +22,11 @@ def check_bookkeeping(cfg) -> None:
 
 
 def main(argv: list[str]) -> int:
-    from leafjax import progress
+    from leafjax import compile_cache, progress
     from leafjax.presets import run_config_changes
     from leafjax.trainer import train, train_folds
 
+    compile_cache.enable()  # on by default: docs/speed.md
     args, cfg = parse_with_preset(argv, "train.py", _args)
     progress.set_quiet(args.quiet)
     if not args.run_dir:

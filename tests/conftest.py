@@ -13,6 +13,9 @@ sys.path.insert(0, str(ROOT))
 # The learning test, whose 26 iterations would run about 3 times as long, asks for the default
 # level on its train step (compile_log.OPTIMISED).  Subprocesses inherit this.
 os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false --xla_backend_optimization_level=0")
+# The CLIs turn on a persistent compilation cache under ~/.cache by default (leafjax.compile_cache):
+# not from the tests, which use only the one scripts/test.sh names ($JAX_COMPILATION_CACHE_DIR wins).
+os.environ.setdefault("LEAFJAX_CACHE_DIR", "off")
 
 import dataclasses  # noqa: E402
 
