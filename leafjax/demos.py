@@ -47,7 +47,7 @@ FLAWS = {
 _MIXABLE = ("perfect", "biased", "noisy", "truncated", "gesture")
 AIMS_WITH_BIAS = ("biased", "mixed")  # the flaws whose demos (some or all) aim with the dataset's offset
 SIZE_FIELDS = ("horizon", "obs_size", "action_size")  # metadata fields checked against the family's sizes()
-RECORD_CHUNK = 100  # tasks recorded per jitted call (one compile; the progress bar moves per chunk)
+RECORD_BATCH = 1000  # tasks recorded side by side (one vmap) in the recorder's one jitted call; more: slices of this many
 
 
 class DemoError(ValueError):
@@ -211,19 +211,14 @@ def record_demo(family: TaskFamily, task, flaw: DemoFlaw, key: jax.Array,
     return truncate(demos, flaw.steps_left), family.success(final)
 
 
-def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
-    """Samples ``cfg.n_tasks`` tasks and records ``cfg.n_demos`` flawed demos and one perfect demo of each."""
-    check_flaw(family, cfg.flaw)
-    if not cfg.expert_speed > 0:
-        raise DemoError(f"--data.expert-speed {cfg.expert_speed}: must be above 0 (1: the expert's own pace)")
-    demonstrator(family, cfg.expert_gain)  # a clear error before anything is recorded
-    key_tasks, _, key_flaw, key_demo = jax.random.split(jax.random.PRNGKey(cfg.seed), 4)  # the 2nd: dataset_bias's
-    bias = dataset_bias(cfg, family.goal_dim)
+def recording_inputs(family: TaskFamily, cfg: DataConfig, seed_key: jax.Array, bias: jax.Array):
+    """What each demo of the dataset is recorded from: (tasks [N, ...], flaws [N, K + 1, ...], keys
+    [N, K + 1, 2]); column K of each task is its held-out perfect demo.  ``seed_key`` is
+    ``PRNGKey(cfg.seed)``, ``bias`` the dataset's offset (:func:`dataset_bias`)."""
+    key_tasks, _, key_flaw, key_demo = jax.random.split(seed_key, 4)  # the 2nd: dataset_bias's
     tasks = jax.vmap(family.sample_task)(jax.random.split(key_tasks, cfg.n_tasks))
     shape = (cfg.n_tasks, cfg.n_demos)
-    flaws = jax.vmap(jax.vmap(lambda k: draw_flaw(family, cfg, k, bias)))(
-        jax.random.split(key_flaw, shape)
-    )
+    flaws = jax.vmap(jax.vmap(lambda k: draw_flaw(family, cfg, k, bias)))(jax.random.split(key_flaw, shape))
     # Each task's perfect demo rides along as one more demo, so that one program (one trace and one
     # compile of the physics) records both.
     perfect_flaw = _single_flaw("perfect", cfg, key_flaw, bias, family.horizon)
@@ -231,19 +226,54 @@ def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
                          flaws, perfect_flaw)
     keys = jnp.concatenate([jax.random.split(key_demo, shape),
                             jax.random.split(jax.random.fold_in(key_demo, 1), cfg.n_tasks)[:, None]], 1)
-    per_task = jax.vmap(lambda task, f, k: record_demo(family, task, f, k, cfg.expert_speed, cfg.expert_gain), in_axes=(None, 0, 0))
-    record = jax.jit(jax.vmap(per_task))
+    return tasks, flaws, keys
 
-    def record_tasks(idx):  # tasks idx: their flawed demos, then one perfect demo each
-        return record(*jax.tree.map(lambda x: x[idx], (tasks, flaws, keys)))
 
-    recorded = progress.map_chunks(record_tasks, cfg.n_tasks, RECORD_CHUNK,
-                                   desc=f"recording {family.name} {cfg.flaw} demos", unit="task")
-    everything, success = jax.tree.map(jnp.asarray, recorded)
+def task_recorder(family: TaskFamily, cfg: DataConfig):
+    """``record(task, flaws [D, ...], keys [D, 2]) -> (Demos [D, T, ...], success [D])``: one task's demos."""
+    one = lambda task, flaw, key: record_demo(family, task, flaw, key, cfg.expert_speed, cfg.expert_gain)
+    return jax.vmap(one, in_axes=(None, 0, 0))
+
+
+def recorder(family: TaskFamily, cfg: DataConfig):
+    """``record(seed_key, bias) -> (tasks [N, ...], Demos [N, K + 1, T, ...], success [N, K + 1])``: the
+    whole dataset as one jitted call, the tasks sampled inside it; up to ``RECORD_BATCH`` tasks side by
+    side (one vmap), more in slices of that many (a scan inside the same call).  Datasets that differ
+    only in what are arguments here (the seed, the bias) share one compile (Fig. 4 sweeps the bias)."""
+    return _recorder(family, dataclasses.replace(cfg, seed=0, bias_seed=None, bias=0.0), RECORD_BATCH)
+
+
+@functools.cache
+def _recorder(family: TaskFamily, cfg: DataConfig, max_batch: int):
+    per_task = task_recorder(family, cfg)
+
+    def record_dataset(seed_key, bias):
+        tasks, flaws, keys = recording_inputs(family, cfg, seed_key, bias)
+        batch = min(max_batch, cfg.n_tasks)
+        return tasks, *jax.lax.map(lambda x: per_task(*x), (tasks, flaws, keys), batch_size=batch)
+
+    return jax.jit(record_dataset)
+
+
+def check_recording(family: TaskFamily, cfg: DataConfig) -> None:
+    """Fails with a clear message, before anything is recorded, on a setting the demonstrator cannot take."""
+    check_flaw(family, cfg.flaw)
+    if not cfg.expert_speed > 0:
+        raise DemoError(f"--data.expert-speed {cfg.expert_speed}: must be above 0 (1: the expert's own pace)")
+    demonstrator(family, cfg.expert_gain)
+
+
+def generate(family: TaskFamily, cfg: DataConfig) -> DemoSet:
+    """Samples ``cfg.n_tasks`` tasks and records ``cfg.n_demos`` flawed demos and one perfect demo of each."""
+    check_recording(family, cfg)
+    seed_key, bias = jax.random.PRNGKey(cfg.seed), dataset_bias(cfg, family.goal_dim)
+    with progress.bar(total=cfg.n_tasks, desc=f"recording {family.name} {cfg.flaw} demos", unit="task") as bar:
+        tasks, everything, success = jax.block_until_ready(recorder(family, cfg)(seed_key, bias))
+        bar.update(cfg.n_tasks)
     demos = jax.tree.map(lambda x: x[:, : cfg.n_demos], everything)
     perfect = jax.tree.map(lambda x: x[:, cfg.n_demos], everything)
-    success = success[:, : cfg.n_demos]
-    return DemoSet(task=tasks, task_id=jnp.arange(cfg.n_tasks), demos=demos, success=success, perfect=perfect)
+    return DemoSet(task=tasks, task_id=jnp.arange(cfg.n_tasks), demos=demos, success=success[:, : cfg.n_demos],
+                   perfect=perfect)
 
 
 def fold_of(task_id: np.ndarray) -> np.ndarray:
