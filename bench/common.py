@@ -7,7 +7,9 @@ import dataclasses
 import datetime
 import json
 import os
+import shlex
 import statistics
+import sys
 import time
 from pathlib import Path
 
@@ -39,12 +41,18 @@ def device_name() -> str:
     return f"{d.platform}:{d.device_kind}"
 
 
+def command_line() -> str:
+    """This process's command line as typed (``python -m bench.x ...``), for the JSON beside its figures."""
+    return shlex.join(sys.orig_argv)
+
+
 def write_json(name: str, payload: dict, path: Path | None = None) -> Path:
     out = path or RESULTS / f"{name}.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     # the process's XLA_FLAGS (jax reads them as it starts): they change speed and, on a GPU, whether runs repeat bit for bit
-    payload = {"device": device_name(), "n_devices": jax.device_count(), "date": datetime.date.today().isoformat(),
-               "jax": jax.__version__, "xla_flags": os.environ.get("XLA_FLAGS", ""), **payload}
+    payload = {"device": device_name(), "device_kind": jax.devices()[0].device_kind, "n_devices": jax.device_count(),
+               "date": datetime.date.today().isoformat(), "command": command_line(), "jax": jax.__version__,
+               "xla_flags": os.environ.get("XLA_FLAGS", ""), **payload}
     out.write_text(json.dumps(payload, indent=2) + "\n")
     return out
 
@@ -114,19 +122,21 @@ def start_state(learner, mesh=None):
 
 def time_train_step(learner, train_set, mesh=None, repeats: int = 5) -> dict:
     """The trainer's own jitted step (seed-vmapped, one seed, donated state; sharded over ``mesh``):
-    ``compile_s`` (first call, compile included) and the median ``step_s`` of ``repeats`` more."""
+    ``compile_s`` (first call, compile included), the median ``step_s`` of ``repeats`` more, and the
+    first call's tracing, lowering and XLA compile apart (``phases``: :class:`CompilePhases`)."""
     from leafjax.trainer import fold_in_seeds, jit_train_step
 
     step = jit_train_step(learner, train_set, mesh)
     state = start_state(learner, mesh)
     keys = [fold_in_seeds(state.key, i) for i in range(repeats + 1)]
     times = []
-    for k in keys:
-        t = time.perf_counter()
-        state, metrics = step(state, k)
-        jax.block_until_ready((state, metrics))
-        times.append(time.perf_counter() - t)
-    return {"compile_s": times[0], "step_s": statistics.median(times[1:])}
+    with CompilePhases("train_step") as phases:
+        for k in keys:
+            t = time.perf_counter()
+            state, metrics = step(state, k)
+            jax.block_until_ready((state, metrics))
+            times.append(time.perf_counter() - t)
+    return {"compile_s": times[0], "step_s": statistics.median(times[1:]), "phases": phases.seconds}
 
 
 class Budget:
@@ -141,3 +151,32 @@ class Budget:
 
     def spent(self) -> bool:
         return self.elapsed > self.seconds
+
+
+# jax.monitoring's events for the three stages of a jitted function's first call
+COMPILE_PHASES = {
+    "trace_s": "/jax/core/compile/jaxpr_trace_duration",
+    "lower_s": "/jax/core/compile/jaxpr_to_mlir_module_duration",
+    "compile_s": "/jax/core/compile/backend_compile_duration",  # XLA's compile, or its load from the persistent cache
+}
+
+
+class CompilePhases:
+    """``with CompilePhases("train_step") as phases: ...`` then ``phases.seconds``: seconds spent tracing,
+    lowering and compiling the jitted functions whose name contains the given one, inside the block."""
+
+    def __init__(self, name: str):
+        self.name = name
+        self.seconds = dict.fromkeys(COMPILE_PHASES, 0.0)
+
+    def _listen(self, event: str, duration: float, **kw) -> None:
+        if self.name in str(kw.get("fun_name", "")):
+            for phase, name in COMPILE_PHASES.items():
+                self.seconds[phase] += duration if event == name else 0.0
+
+    def __enter__(self) -> CompilePhases:
+        jax.monitoring.register_event_duration_secs_listener(self._listen)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        jax.monitoring.unregister_event_duration_listener(self._listen)

@@ -1,34 +1,38 @@
 """Raw env throughput: ``jax.jit(jax.vmap(env.step))`` with random actions, per family and batch.
 
     python -m bench.env_throughput [--families door pick mixed] [--batches 1024 4096 16384]
+                                   [--jobs 2] [--cap-s 150] [--budget-s 480]
 
 One env step is one control step (``n_frames`` physics steps).  Every env of a batch has its own
 sampled task, so a family with per-task physics (``physics_model``: door and mixed move their doors)
-steps a batch of models, as training does.  Compiling dominates a run, so every (family, batch)
-step, and each family's reset at its largest batch (smaller batches take a slice of its states),
-is compiled ahead of time, ``--jobs`` at a time in threads (XLA compiles outside the GIL; the
-rows' ``compile_s`` are then wall times under that contention).  Then each is warmed up and
-``--steps`` steps are timed ``--repeats`` times with ``jax.block_until_ready``; the median is
-reported.  Prints a table under the device's name and writes JSON (device, date, rows) to
-``--out`` (default ``bench/results/env_throughput_{platform}.json``).
+steps a batch of models, as training does.  Each family compiles its reset once (at its largest
+batch; smaller batches take a slice of its states) and its step once per batch, lazily: the
+compiles run in the background ``--jobs`` at a time in the order they are needed (family by
+family, batches ascending), and each (family, batch) is measured and printed as soon as its step
+has compiled: warmed up, then ``--steps`` steps timed ``--repeats`` times with
+``jax.block_until_ready``, the median reported.  Compiling and stepping are separate columns
+(``compile_s`` is the step's compile wall time, under the other compiles' contention when
+``--jobs`` > 1).  A compile not done within ``--cap-s`` of being waited for is reported as
+skipped, and so is every row once ``--budget-s`` have passed, so that one call always returns
+its rows.  Writes JSON (card, date, command line, rows) to ``--out`` (default
+``bench/results/env_throughput_{platform}.json``) after every row.
 """
 
 from __future__ import annotations
 
 import argparse
-import datetime
-import json
 import os
 import statistics
 import sys
+import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, TimeoutError
 from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 
-from bench.common import device_name
+from bench.common import Budget, Results, device_name
 from tasks.base import TaskFamily
 from tasks.registry import FAMILIES, UnknownName, check_name, make
 
@@ -99,22 +103,67 @@ def measure(name: str, batch: int, step, compile_s: float, states, steps: int, r
     }
 
 
-def compile_all(names, batches, jobs: int):
-    """Compiles every family's reset (at the largest batch) and step (at each batch) in ``jobs``
-    threads: ({name: (reset, s)}, {(name, batch): (step, s)})."""
+def in_thread(slots: threading.Semaphore, fn, *args) -> Future:
+    """``fn(*args)`` in a daemon thread once one of ``slots`` is free; its future.  Daemon: a compile
+    still running when the benchmark is done must not keep the process alive."""
+    future = Future()
+
+    def run():
+        with slots:
+            try:
+                future.set_result(fn(*args))
+            except BaseException as e:  # noqa: BLE001  (handed to the waiting thread)
+                future.set_exception(e)
+
+    threading.Thread(target=run, daemon=True).start()
+    return future
+
+
+def start_compiles(names, batches, jobs: int):
+    """Every family's reset (at the largest batch) and step (at each batch), compiling in the background
+    ``jobs`` at a time in the order they are needed: ({name: future}, {(name, batch): future}) of
+    (compiled, seconds)."""
     envs = {name: make(name) for name in names}  # built here: the registry's cache is not locked
-    with ThreadPoolExecutor(max_workers=jobs) as pool:
-        resets = {n: pool.submit(compile_reset, envs[n], max(batches)) for n in names}
-        steps = {(n, b): pool.submit(compile_step, envs[n], b) for n in names for b in batches}
-        return {k: f.result() for k, f in resets.items()}, {k: f.result() for k, f in steps.items()}
+    slots, resets, steps = threading.Semaphore(jobs), {}, {}
+    for n in names:
+        resets[n] = in_thread(slots, compile_reset, envs[n], max(batches))
+        for b in sorted(batches):
+            steps[n, b] = in_thread(slots, compile_step, envs[n], b)
+    return resets, steps
+
+
+def wait(future: Future, cap_s: float, budget: Budget):
+    """The future's (compiled, seconds), or the reason it is not there within ``cap_s`` (or the budget)."""
+    if budget.spent():
+        return None, f"budget of {budget.seconds:.0f} s spent"
+    try:
+        return future.result(timeout=min(cap_s, max(1.0, budget.seconds - budget.elapsed))), None
+    except TimeoutError:
+        return None, f"compile not done after {cap_s:.0f} s (cap) or the budget"
 
 
 def format_row(row: dict) -> str:
+    if "skipped" in row:
+        return f"{row['family']:>10} {row['batch']:>7}  skipped: {row['skipped']}"
     return (
         f"{row['family']:>10} {row['batch']:>7} {'yes' if row['per_task_physics'] else 'no':>9}"
         f" {row['env_steps_per_s']:>13,.0f} {row['physics_steps_per_s']:>13,.0f} {row['compile_s']:>10.1f}"
         + ("" if row["finite"] else "  NON-FINITE")
     )
+
+
+def family_rows(name, batches, resets, steps, args, budget: Budget):
+    """The rows of family ``name``, one per batch, each as soon as it is measured (or skipped)."""
+    reset, why = wait(resets[name], args.cap_s, budget)
+    states = None if reset is None else reset[0](jax.random.split(jax.random.PRNGKey(0), max(batches)))
+    for batch in sorted(batches):
+        step, why_step = (None, why and f"reset: {why}") if reset is None else wait(steps[name, batch], args.cap_s,
+                                                                                    budget)
+        if step is None:
+            yield {"family": name, "batch": batch, "skipped": why_step}
+            continue
+        row = measure(name, batch, step[0], step[1], states, args.steps, args.repeats)
+        yield {**row, "reset_compile_s": reset[1]}
 
 
 def main(argv=None) -> int:
@@ -123,7 +172,9 @@ def main(argv=None) -> int:
     parser.add_argument("--batches", "--batch", nargs="+", type=int, default=list(DEFAULT_BATCHES))
     parser.add_argument("--steps", type=int, default=20, help="env steps per timed run")
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--jobs", type=int, default=min(8, os.cpu_count() or 1), help="concurrent compiles")
+    parser.add_argument("--jobs", type=int, default=2, help="compiles at a time (the next ones while one is measured)")
+    parser.add_argument("--cap-s", type=float, default=150.0, help="longest wait for one compile")
+    parser.add_argument("--budget-s", type=float, default=480.0, help="skip every row not measured by then")
     parser.add_argument("--out", type=Path, default=None, help="default bench/results/env_throughput_{platform}.json")
     args = parser.parse_args(argv)
     try:
@@ -136,40 +187,23 @@ def main(argv=None) -> int:
         print("--batches, --steps, --repeats and --jobs must be >= 1", file=sys.stderr)
         return 2
 
-    start = time.perf_counter()
-    device = jax.devices()[0]
-    print(
-        f"device {device_name()}, jax {jax.__version__}; compiling {len(args.families) * (len(args.batches) + 1)}"
-        f" functions, {args.jobs} at a time",
-        flush=True,
-    )
-    resets, steps = compile_all(args.families, args.batches, args.jobs)
-    print(f"compiled in {time.perf_counter() - start:.0f} s", flush=True)
-    print(f"{'family':>10} {'batch':>7} {'per-task':>9} {'env-steps/s':>13} {'physics/s':>13} {'compile s':>10}")
-    rows = []
-    for name in args.families:
-        reset, _ = resets[name]
-        states = reset(jax.random.split(jax.random.PRNGKey(0), max(args.batches)))
-        for batch in args.batches:
-            step, compile_s = steps[name, batch]
-            rows.append(measure(name, batch, step, compile_s, states, args.steps, args.repeats))
-            print(format_row(rows[-1]), flush=True)
-    result = {
-        "device": device_name(),
-        "device_kind": device.device_kind,
-        "platform": device.platform,
-        "jax_version": jax.__version__,
-        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-        "compile_jobs": args.jobs,
-        "wall_s": time.perf_counter() - start,
-        "rows": rows,
-    }
+    budget, device = Budget(args.budget_s), jax.devices()[0]
     out = args.out or Path("bench/results") / f"env_throughput_{device.platform}.json"
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"wrote {out} ({result['wall_s']:.0f} s in all)", file=sys.stderr)
+    results = Results("env_throughput", out, compile_jobs=args.jobs, cap_s=args.cap_s, budget_s=args.budget_s)
+    print(f"device {device_name()}, jax {jax.__version__}; compiling {len(args.families) * (len(args.batches) + 1)}"
+          f" functions, {args.jobs} at a time, each row printed as it is measured", flush=True)
+    resets, steps = start_compiles(args.families, args.batches, args.jobs)
+    print(f"{'family':>10} {'batch':>7} {'per-task':>9} {'env-steps/s':>13} {'physics/s':>13} {'compile s':>10}")
+    for name in args.families:
+        for row in family_rows(name, args.batches, resets, steps, args, budget):
+            results.add(row)
+            print(format_row(row), flush=True)
+    results.meta["wall_s"] = budget.elapsed
+    print(f"wrote {results.write()} ({budget.elapsed:.0f} s in all)", file=sys.stderr, flush=True)
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    code = main()
+    sys.stdout.flush()
+    os._exit(code)  # a compile past its cap may still run in its thread: leave without waiting for it

@@ -12,8 +12,9 @@ The baseline is a plain PPO step on the same env with the same task x env count,
 number of updates: the same rollout, GAE and ``n_meta`` PPO updates of the policy itself, with
 no inner adaptation (``inner_steps=0``, fixed L2 loss: no alpha, no phi).  brax's
 ``ppo.train`` is not used: it calls ``jax.device_put_replicated``, which the pinned jax no
-longer has (it is also a different PPO: learned value net, minibatches).  Writes
-``bench/results/meta_split.json``.
+longer has (it is also a different PPO: learned value net, minibatches).  Last, raw
+``jit(vmap(env.step))`` at the same batch (``bench.rollout_ratio``'s) gives the whole meta-step's
+env-steps/s as a share of raw stepping (``against_raw``).  Writes ``bench/results/meta_split.json``.
 """
 
 from __future__ import annotations
@@ -30,10 +31,12 @@ from bench.common import (
     demo_set,
     device_name,
     env_steps,
+    median_seconds,
     print_table,
     time_train_step,
     timed,
 )
+from bench.rollout_ratio import raw_steps
 from leafjax.meta import Learner
 from tasks.registry import make
 
@@ -68,6 +71,15 @@ def measure(name: str, learner: Learner, train_set, repeats: int, results: Resul
     return out
 
 
+def against_raw(cfg, family, step_s: float, repeats: int) -> dict:
+    """The whole meta-step's env-steps/s against raw ``jit(vmap(step))`` (``bench.rollout_ratio``'s, random
+    actions through the horizon) at the same batch, tasks x envs."""
+    tasks = jax.vmap(family.sample_task)(jax.random.split(jax.random.PRNGKey(0), cfg.tasks_per_batch))
+    raw_s = median_seconds(raw_steps(family, tasks, cfg.envs_per_task), jax.random.PRNGKey(2), repeats=repeats)
+    n = env_steps(cfg, family)
+    return {"meta_step": n / step_s, "raw": n / raw_s, "meta_over_raw": raw_s / step_s}
+
+
 def plain_ppo(cfg):
     """The same config without the meta parts: no inner steps, fixed L2 loss (no alpha, no phi)."""
     return dataclasses.replace(cfg, method="leaf-l2", inner_steps=0)
@@ -97,6 +109,8 @@ def main(argv=None):
     print_table(rows, [("piece", "piece", ""), ("meta_ms", "meta ms", ".3f"), ("ppo_ms", "ppo ms", ".3f"),
                        ("ratio", "meta/ppo", ".2f")])
     results.meta["summary"] = rows
+    results.meta["against_raw"] = against_raw(cfg, family, meta["step"], args.repeats)
+    print("env-steps/s: " + ", ".join(f"{k} {v:.3g}" for k, v in results.meta["against_raw"].items()))
     print("wrote", results.write())
 
 

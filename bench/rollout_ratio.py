@@ -69,15 +69,17 @@ def measure(family_name: str, n_tasks: int, n_envs: int, preset: str | None) -> 
             "policy_hidden": list(cfg.hidden)}
 
 
-def main():
+def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--family", nargs="+", default=["point_nav"])
-    p.add_argument("--tasks", type=int, nargs="+", default=[20])
-    p.add_argument("--envs", type=int, default=20)
-    p.add_argument("--preset", default="point_nav-biased", help="policy size from this preset")
+    p.add_argument("--family", nargs="+", help="families (default: the preset's)")
+    p.add_argument("--tasks", type=int, nargs="+", help="tasks per batch (default: the preset's)")
+    p.add_argument("--envs", type=int, help="envs per task (default: the preset's)")
+    p.add_argument("--preset", default="point_nav-biased", help="policy size (and the defaults above) from this preset")
     p.add_argument("--out", type=Path, help="JSON path (default bench/results/rollout_ratio.json)")
-    args = p.parse_args()
-    rows = [measure(f, t, args.envs, args.preset) for f in args.family for t in args.tasks]
+    args = p.parse_args(argv)
+    cfg = PRESETS[args.preset][0]
+    families, tasks = args.family or [cfg.data.family], args.tasks or [cfg.tasks_per_batch]
+    rows = [measure(f, t, args.envs or cfg.envs_per_task, args.preset) for f in families for t in tasks]
     print(f"device {device_name()}")
     print(f"{'family':10} {'batch':>7} {'raw steps/s':>13} {'rollout steps/s':>16} {'ratio':>6}")
     for r in rows:

@@ -2,6 +2,7 @@
 
     python -m bench.time_to_success --preset point_nav-biased [--method M | --row KEY] [--target 0.95]
                                     [--eval-every 10] [--episodes 200] [--max-seconds 210] [--data-dir DIR]
+                                    [--seeds 0 1 2]
 
 Trains the preset as ``train.py`` does (the trainer's jitted step, sharded when there are
 several devices; no checkpoints) and every ``--eval-every`` iterations evaluates the current
@@ -19,7 +20,14 @@ An unknown preset is reported and skipped (exit 0).  ``--row KEY`` trains a tabl
 whose preset it is: method, settings and theta source, e.g. ``--preset pick-gesture --row
 leaf-critic``, Table 2's pick row, which starts from seed 0 of the meta-imitation row's run under
 ``results/runs``, so that run's training time is not in the figure).  Writes
-``bench/results/time_to_success_<preset>[_<method> | _row-<key>].json`` after every evaluation.
+``bench/results/time_to_success_<preset>[_<method> | _row-<key>][_seed<S>].json`` after every evaluation.
+
+The summary keeps the parts apart: ``startup_s`` (interpreter and imports), ``dataset_s`` (recording,
+with ``record_compile``: the recorder's trace, lowering and compile), ``first_step_s`` (loading,
+the train step's compile, ``train_step_compile`` apart, and one step) and ``training_s`` (the
+iterations after the first, evaluations excluded).  ``--seeds 0 1 2`` runs each training seed in a
+fresh process of its own, one after the other, without a persistent compilation cache (cold), and
+writes a JSON of their summaries too.
 """
 
 from __future__ import annotations
@@ -27,7 +35,11 @@ from __future__ import annotations
 import argparse
 import concurrent.futures
 import dataclasses
+import json
 import os
+import shlex
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -35,7 +47,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from bench.common import Results, device_name, start_state
+from bench.common import RESULTS, CompilePhases, Results, device_name, start_state
 from leafjax import demos, evaluate, sharding
 from leafjax.demos import dataset_name
 from leafjax.meta import Learner
@@ -69,11 +81,14 @@ class Clock:
 
 
 def prepare_data(cfg, family) -> dict:
-    """Generates (or finds) the dataset; how long it took and which it was."""
+    """Generates (or finds) the dataset; how long it took (the recorder's trace, lowering and compile
+    apart: ``record_dataset``) and which it was."""
     t = time.perf_counter()
     generated = not (Path(cfg.data_dir) / dataset_name(cfg.data) / "metadata.json").exists()
-    path = dataset_path(cfg, family)
-    return {"path": path, "dataset_generated": generated, "dataset_s": time.perf_counter() - t}
+    with CompilePhases("record_dataset") as phases:
+        path = dataset_path(cfg, family)
+    return {"path": path, "dataset_generated": generated, "dataset_s": time.perf_counter() - t,
+            "record_compile": phases.seconds}
 
 
 def heldout_success_fn(learner: Learner, heldout, episodes: int):
@@ -109,13 +124,17 @@ def train_until(cfg, args, clock: Clock, results: Results) -> dict:
     # the train step's first call (the slices are copies: the step donates the state)
     eval_compiled = in_background(success, jax.tree.map(lambda x: x[0], state.params))
     summary = {"startup_s": startup_s, "dataset_generated": data["dataset_generated"], "dataset_s": data["dataset_s"],
-               "reached": False, "stopped_by": "iterations", "first_step_s": None}
-    it = -1
+               "record_compile": data["record_compile"], "reached": False, "stopped_by": "iterations",
+               "first_step_s": None}
+    it, phases = -1, CompilePhases("train_step")
     for it in range(cfg.iterations):
-        state, metrics = step(state, fold_in_seeds(state.key, it))
-        train_success = float(metrics["train_success"][0])
+        with phases:
+            state, metrics = step(state, fold_in_seeds(state.key, it))
+            train_success = float(metrics["train_success"][0])
         if it == 0:
             summary["first_step_s"] = clock.wall - ready  # loading + compile + one step
+            summary["train_step_compile"] = dict(phases.seconds)
+            trained_from = clock.wall
         if (it + 1) % args.eval_every == 0 or it + 1 == cfg.iterations:
             t = time.perf_counter()
             eval_compiled.result()
@@ -134,6 +153,8 @@ def train_until(cfg, args, clock: Clock, results: Results) -> dict:
             summary["stopped_by"] = f"--max-seconds {args.max_seconds:.0f}"
             break
     summary.update(iterations_run=it + 1, wall_s=clock.wall, eval_s=clock.eval_s)
+    if it >= 0:  # the iterations after the first (which holds the compile), evaluations excluded
+        summary["training_s"] = clock.wall - trained_from - clock.eval_s
     return summary
 
 
@@ -156,6 +177,40 @@ def row_config(preset: str, key: str, iterations: int | None):
     raise SystemExit(f"--row: no table trains preset {preset!r}")
 
 
+def without_options(argv: list[str], options: set[str]) -> list[str]:
+    """``argv`` less each of ``options`` and the values after it (up to the next ``--`` flag)."""
+    out, skipping = [], False
+    for a in argv:
+        if a.startswith("--"):
+            skipping = a.split("=")[0] in options
+            if skipping:
+                continue
+        if not skipping:
+            out.append(a)
+    return out
+
+
+def seeds_apart(argv: list[str], args, name: str) -> int:
+    """Each of ``args.seeds`` in a fresh ``python -m bench.time_to_success`` process, one after the other,
+    with no persistent compilation cache (cold); a JSON of every seed's summary beside theirs."""
+    out = args.out or RESULTS / f"{name}.json"
+    results = Results(name, out, preset=args.preset, row=args.row, seeds=args.seeds, target=args.target)
+    env = {k: v for k, v in os.environ.items() if k != "JAX_COMPILATION_CACHE_DIR"}
+    for seed in args.seeds:
+        seed_out = out.with_name(f"{out.stem}_seed{seed}.json")
+        cmd = [sys.executable, "-m", "bench.time_to_success", *without_options(argv, {"--seeds", "--out"}),
+               "--seeds", str(seed), "--out", str(seed_out)]
+        print(f"== seed {seed}: {shlex.join(cmd)}", flush=True)
+        code = subprocess.run(cmd, env=env, check=False).returncode
+        summary = json.loads(seed_out.read_text()).get("summary", {}) if seed_out.exists() else {}
+        results.add({"seed": seed, "exit": code, "json": str(seed_out), **summary})
+    reached = [r["time_to_target_s"] for r in results.rows if r.get("reached")]
+    print(f"held-out success >= {args.target} on {len(reached)} of {len(args.seeds)} seeds"
+          + (f", at most {max(reached):.1f} s from a cold start" if reached else ""))
+    print("wrote", results.write())
+    return 0
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--preset", default="point_nav-biased")
@@ -168,11 +223,17 @@ def main(argv=None):
     p.add_argument("--max-seconds", type=float, default=210.0, help="stop training after this much wall time")
     p.add_argument("--iterations", type=int, help="at most this many iterations (default: the preset's)")
     p.add_argument("--data-dir", help="dataset folder (default: a fresh temporary one, so generation is timed)")
+    p.add_argument("--seeds", type=int, nargs="+", help="training seeds (default: the config's); several: each in "
+                   "a fresh process of its own, cold, one after the other, and a JSON of all of them")
     p.add_argument("--out", type=Path, help="JSON path (default bench/results/time_to_success_<preset>.json)")
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = p.parse_args(argv)
     clock = Clock()
     variant = f"row-{args.row}" if args.row else args.method
     name = f"time_to_success_{args.preset}" + (f"_{variant}" if variant else "")
+    if args.seeds and len(args.seeds) > 1:
+        return seeds_apart(argv, args, name)
+    name += f"_seed{args.seeds[0]}" if args.seeds else ""
     if args.preset not in PRESETS:
         print(f"SKIPPED: preset {args.preset!r} does not exist (yet); known: {', '.join(PRESETS)}")
         print("wrote", Results(name, args.out, preset=args.preset, status="preset missing").write())
@@ -182,6 +243,8 @@ def main(argv=None):
         cfg = dataclasses.replace(cfg, data_dir=args.data_dir or tmp)
         if args.method:
             cfg = dataclasses.replace(cfg, method=get_method(args.method).name)
+        if args.seeds:
+            cfg = dataclasses.replace(cfg, seed=args.seeds[0])
         results = Results(name, args.out, preset=args.preset, row=args.row, target=args.target, episodes=args.episodes,
                           eval_every=args.eval_every, config=dataclasses.asdict(cfg))
         print(f"device {device_name()} x {jax.device_count()}; {args.preset} ({cfg.method}, {cfg.iterations} "
@@ -199,6 +262,10 @@ def main(argv=None):
               f"{summary['wall_s']:.1f} s (stopped by {summary['stopped_by']})")
     print(f"first step (loading, compile and one step) {summary['first_step_s'] or 0:.1f} s; "
           f"evaluations {summary['eval_s']:.1f} s")
+    rec, step = summary["record_compile"], summary.get("train_step_compile", {})
+    print(f"apart: dataset {summary['dataset_s']:.1f} s (its recorder's trace+lower {rec['trace_s'] + rec['lower_s']:.1f} s, "
+          f"compile {rec['compile_s']:.1f} s); train step trace+lower {step.get('trace_s', 0) + step.get('lower_s', 0):.1f} s, "
+          f"compile {step.get('compile_s', 0):.1f} s; training after the first step {summary.get('training_s', 0):.1f} s")
     print("wrote", results.write())
     return 0
 

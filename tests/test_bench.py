@@ -120,3 +120,65 @@ def test_time_to_success_counts_190_of_200_as_095(monkeypatch):
     learner = types.SimpleNamespace(cfg=types.SimpleNamespace(seed=0, inner_steps=4))
     success = time_to_success.heldout_success_fn(learner, Fold(10), 200)
     assert success(None) == 0.95 and success(None) >= 0.95
+
+
+def test_time_to_success_passes_its_other_flags_to_each_seed():
+    argv = ["--preset", "tiny", "--seeds", "0", "1", "--episodes", "4", "--out=x.json", "--target", "1.01"]
+    assert time_to_success.without_options(argv, {"--seeds", "--out"}) == [
+        "--preset", "tiny", "--episodes", "4", "--target", "1.01"]
+
+
+def bench_json(path) -> dict:
+    """A benchmark's JSON, checked for what every one must say: the card, the date and the command."""
+    payload = json.loads(path.read_text())
+    assert payload["device_kind"] and payload["date"] and payload["command"]
+    return payload
+
+
+@pytest.mark.slow
+def test_recording_bench_times_the_one_call(tmp_path):
+    from bench import recording
+    out = tmp_path / "r.json"
+    assert recording.main(["--presets", "tiny", "--tasks", "6", "--repeats", "1", "--against-chunked", "--out", str(out)]) == 0
+    (row,) = bench_json(out)["rows"]
+    assert row["tasks"] == 6 and row["tasks_per_s"] > row["cold_tasks_per_s"] > 0 and row["bit_identical"]
+
+
+@pytest.mark.slow
+def test_env_throughput_reports_each_row_with_its_compile(tmp_path):
+    from bench import env_throughput
+    out = tmp_path / "e.json"
+    args = ["--families", "point_nav", "--batches", "2", "4", "--steps", "2", "--repeats", "1", "--out", str(out)]
+    assert env_throughput.main(args) == 0
+    rows = bench_json(out)["rows"]
+    assert [r["batch"] for r in rows] == [2, 4]
+    assert all(r["compile_s"] > 0 and r["env_steps_per_s"] > 0 and r["finite"] for r in rows)
+
+
+@pytest.mark.slow
+def test_env_throughput_skips_a_compile_past_its_cap(tmp_path):
+    from bench import env_throughput
+    out = tmp_path / "e.json"
+    args = ["--families", "point_nav", "--batches", "3", "--cap-s", "0", "--jobs", "1", "--out", str(out)]
+    assert env_throughput.main(args) == 0  # (the reset's compile cannot finish in no time)
+    (row,) = bench_json(out)["rows"]
+    assert "skipped" in row and row["batch"] == 3
+
+
+@pytest.mark.slow
+def test_compile_time_bench_splits_the_first_call(tmp_path):
+    from bench import compile_time
+    out = tmp_path / "c.json"
+    assert compile_time.main(["--presets", "tiny", "--repeats", "1", "--out", str(out)]) == 0
+    (row,) = bench_json(out)["rows"]
+    assert 0 < row["trace_s"] and 0 < row["compile_s"] < row["first_call_s"]
+
+
+@pytest.mark.slow
+def test_second_run_bench_finds_the_first_runs_programs(tmp_path):
+    from bench import second_run
+    out = tmp_path / "s.json"
+    assert second_run.main(["--preset", "tiny", "--out", str(out)]) == 0
+    cold, warm = bench_json(out)["rows"]
+    assert cold["cache_misses"] > 0 and warm["cache_misses"] == 0 and warm["train_step_hit"]
+    assert warm["cache_entries"] == cold["cache_entries"] and warm["first_step_s"] > 0
