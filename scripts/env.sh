@@ -22,11 +22,11 @@ find_python() {
 # source again: `time python -c "import train, eval"` took 16.7 s that way against 5.0 s with it.
 install_leafjax() {
     if .venv/bin/python -m pip install "uv==0.13.15" &&
-        .venv/bin/python -m uv pip install --python .venv/bin/python --compile-bytecode -e ".[test]"; then
+        .venv/bin/python -m uv pip install --python .venv/bin/python --compile-bytecode -e ".[test,interop]"; then
         return 0
     fi
     echo "uv could not install leafjax; pip does it instead"
-    .venv/bin/python -m pip install --upgrade pip && .venv/bin/python -m pip install -e ".[test]"
+    .venv/bin/python -m pip install --upgrade pip && .venv/bin/python -m pip install -e ".[test,interop]"
 }
 
 if [ ! -x .venv/bin/python ] || [ ! -f .venv/.installed ] || [ pyproject.toml -nt .venv/.installed ]; then
