@@ -17,7 +17,7 @@ class DataConfig:
     """Which demonstrations: a task family, a flaw and its parameters, and the dataset size."""
 
     family: str = "point_nav"
-    """task family (see `python -m leafjax.presets`)"""
+    """task family (see `python -m leafjax.presets`), or the import path of your own, module:Class"""
     flaw: str = "biased"
     """perfect | biased | noisy | truncated | gesture | mixed (see `python -m leafjax.presets`)"""
     bias: float = 0.10

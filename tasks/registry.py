@@ -1,8 +1,14 @@
-"""Maps family names to constructors; an unknown name fails listing the valid ones."""
+"""Maps family names to constructors; an unknown name fails listing the valid ones.
+
+A family from your own module is usable by name once registered (``leafjax.register_family``), or
+by its import path ``module:Class`` (``train.py --data.family mymodule:MyFamily``), imported on
+demand: a run's config.json keeps that string, so ``eval.py`` imports it again.
+"""
 
 from __future__ import annotations
 
 import functools
+import importlib
 from collections.abc import Callable
 
 from tasks.base import TaskFamily
@@ -57,20 +63,59 @@ def check_name(kind: str, name: str, valid) -> None:
         raise UnknownName(f"unknown {kind} {name!r}; valid: {', '.join(sorted(valid))}")
 
 
+def register_family(name: str, family: Callable[..., TaskFamily], description: str = "") -> None:
+    """Makes ``family`` (a TaskFamily subclass, or any callable returning one) the family called ``name``
+    in this process: ``make(name)``, ``--data.family name`` and the catalogue then know it."""
+    if not name or ":" in name:
+        raise UnknownName(f"task family name {name!r}: must be non-empty and without ':' (that marks module:Class)")
+    if not callable(family):
+        raise UnknownName(f"task family {name!r}: {family!r} is not a class or constructor")
+    doc = (getattr(family, "__doc__", None) or "").strip()
+    FAMILIES[name] = (family, description or (doc.splitlines()[0] if doc else f"registered: {family!r}"))
+    make.cache_clear()  # a name registered anew must not give the family it named before
+
+
+def import_family(path: str) -> Callable[..., TaskFamily]:
+    """The constructor at ``module:attribute`` (``mypackage.tasks:MyFamily``), imported now."""
+    module, _, attribute = path.partition(":")
+    if not module or not attribute:
+        raise UnknownName(f"task family {path!r}: an import path is module:Class")
+    try:
+        found = getattr(importlib.import_module(module), attribute)
+    except ImportError as e:
+        raise UnknownName(f"task family {path!r}: cannot import module {module!r} ({e}; is it on PYTHONPATH?)") from None
+    except AttributeError:
+        raise UnknownName(f"task family {path!r}: module {module!r} has no {attribute!r}") from None
+    if not callable(found):
+        raise UnknownName(f"task family {path!r}: {attribute!r} is not a class or constructor")
+    return found
+
+
+def constructor(name: str) -> Callable[..., TaskFamily]:
+    """The constructor of a registered family, or of the one at import path ``module:Class``."""
+    if name in FAMILIES:
+        return FAMILIES[name][0]
+    if ":" in name:
+        return import_family(name)
+    raise UnknownName(f"unknown task family {name!r}; valid: {', '.join(sorted(FAMILIES))}, or an import path module:Class")
+
+
 @functools.cache
 def make(name: str, **options) -> TaskFamily:
-    """The (cached, immutable) family called ``name``; ``options`` go to its constructor (the gripper
-    families' ``door_progress_cap``, the reward's)."""
-    check_name("task family", name, FAMILIES)
-    return FAMILIES[name][0](**options)
+    """The (cached, immutable) family called ``name`` (registered, or ``module:Class``); ``options`` go to
+    its constructor (the gripper families' ``door_progress_cap``, the reward's)."""
+    family = constructor(name)(**options)
+    if not isinstance(family, TaskFamily):
+        raise UnknownName(f"task family {name!r}: made a {type(family).__name__}, not a tasks.base.TaskFamily")
+    return family
 
 
 def family_arg(name: str) -> str:
-    """An argparse ``type`` for a family name: a bad one exits 2 listing the valid names."""
+    """An argparse ``type`` for a family name or import path: a bad one exits 2 saying why."""
     import argparse
 
     try:
-        check_name("task family", name, FAMILIES)
+        constructor(name)
     except UnknownName as e:
         raise argparse.ArgumentTypeError(str(e)) from None
     return name
