@@ -29,6 +29,13 @@ install_leafjax() {
     .venv/bin/python -m pip install --upgrade pip && .venv/bin/python -m pip install -e ".[test,interop]"
 }
 
+# tests/test_playground.py steps the Playground adapter on the CPU; playground's own requirement warp-lang
+# (a large wheel leafjax does not use) is left out, as docs/playground.md says.  Without it the test skips.
+install_playground() {
+    .venv/bin/python -m pip install --no-deps "playground==0.2.0" "lxml==6.2.1" ||
+        echo "playground could not be installed; tests/test_playground.py will skip"
+}
+
 if [ ! -x .venv/bin/python ] || [ ! -f .venv/.installed ] || [ pyproject.toml -nt .venv/.installed ]; then
     py=$(find_python)
     echo "setting up .venv with $($py --version) (once)" >&2
@@ -38,6 +45,7 @@ if [ ! -x .venv/bin/python ] || [ ! -f .venv/.installed ] || [ pyproject.toml -n
         echo "error: installing leafjax failed; the whole log is in .venv/install.log" >&2
         exit 1
     fi
+    install_playground >>.venv/install.log 2>&1
     touch .venv/.installed
 fi
 # shellcheck disable=SC1091
