@@ -33,7 +33,7 @@ PlaygroundEnv = Any  # a mujoco_playground MjxEnv
 
 
 def _env_observation(env: PlaygroundEnv, data: mjx.Data, task: Task) -> jax.Array:
-    return env._get_obs(data, {})  # every suite env observes through this (its info unused by the suites)
+    return env._get_obs(data, {})  # the suite envs observe through this; pass observe= for one that reads its info
 
 
 def _env_reward(env: PlaygroundEnv, data: mjx.Data, action: jax.Array, task: Task) -> jax.Array:
