@@ -22,11 +22,18 @@ find_python() {
 # source again: `time python -c "import train, eval"` took 16.7 s that way against 5.0 s with it.
 install_leafjax() {
     if .venv/bin/python -m pip install "uv==0.13.15" &&
-        .venv/bin/python -m uv pip install --python .venv/bin/python --compile-bytecode -e ".[test]"; then
+        .venv/bin/python -m uv pip install --python .venv/bin/python --compile-bytecode -e ".[test,interop]"; then
         return 0
     fi
     echo "uv could not install leafjax; pip does it instead"
-    .venv/bin/python -m pip install --upgrade pip && .venv/bin/python -m pip install -e ".[test]"
+    .venv/bin/python -m pip install --upgrade pip && .venv/bin/python -m pip install -e ".[test,interop]"
+}
+
+# tests/test_playground.py steps the Playground adapter on the CPU; playground's own requirement warp-lang
+# (a large wheel leafjax does not use) is left out, as docs/playground.md says.  Without it the test skips.
+install_playground() {
+    .venv/bin/python -m pip install --no-deps "playground==0.2.0" "lxml==6.2.1" ||
+        echo "playground could not be installed; tests/test_playground.py will skip"
 }
 
 if [ ! -x .venv/bin/python ] || [ ! -f .venv/.installed ] || [ pyproject.toml -nt .venv/.installed ]; then
@@ -38,6 +45,7 @@ if [ ! -x .venv/bin/python ] || [ ! -f .venv/.installed ] || [ pyproject.toml -n
         echo "error: installing leafjax failed; the whole log is in .venv/install.log" >&2
         exit 1
     fi
+    install_playground >>.venv/install.log 2>&1
     touch .venv/.installed
 fi
 # shellcheck disable=SC1091
