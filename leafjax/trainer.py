@@ -15,7 +15,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from leafjax import checkpoint, demos, health, plots, progress, sharding
+from leafjax import checkpoint, demos, health, plots, progress, runlock, sharding
 from leafjax.adapt import MetaParams
 from leafjax.cli import BadInput, require_run_dir
 from leafjax.config import Config
@@ -209,6 +209,15 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
     family = family_of(cfg)
     learner = Learner(cfg, family)
     train_set = training_set(learner, cfg)  # loaded and validated before anything is written
+    with runlock.locked(run_dirs):  # a second training of a dir in use stops here, before writing into it
+        return train_locked(learner, train_set, cfgs, run_dirs, quiet)
+
+
+def train_locked(learner: Learner, train_set: demos.DemoSet, cfgs: list[Config], run_dirs: list[Path],
+                 quiet: bool) -> list[dict]:
+    """:func:`train_seeds`' work once its run dirs are locked: ``cfgs`` are the seeds' configs, one per dir."""
+    cfg = learner.cfg
+    seeds = [c.seed for c in cfgs]
     for c, d in zip(cfgs, run_dirs):
         checkpoint.write_config(d, c)
     if not learner.method.meta_learned and learner.method.kind != "bc-many":
