@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import functools
 import math
+import sys
+import types
 from pathlib import Path
 
 import jax
@@ -226,3 +228,17 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
         ]
         for j, k in enumerate(counts)
     ]
+
+
+class _CallableModule(types.ModuleType):
+    """``leafjax.evaluate(proc, ...)`` is the API's evaluate (DESIGN §8), and ``leafjax.evaluate`` is also
+    this module: importing a submodule binds it as its package's attribute, over any function of the
+    same name.  So the module itself is callable, forwarding to :func:`leafjax.api.evaluate`."""
+
+    def __call__(self, proc, *args, **kwargs) -> dict:
+        from leafjax.api import evaluate
+
+        return evaluate(proc, *args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -202,6 +202,26 @@ def train(cfg: Config, run_dir, quiet: bool = False) -> dict:
     return train_seeds(cfg, [cfg.seed], [run_dir], quiet)[0]
 
 
+def check_bookkeeping(cfg: Config) -> None:
+    """Counts that must be positive (a zero ``checkpoint_every`` would divide by zero mid-run)."""
+    for name in ("iterations", "checkpoint_every", "keep_checkpoints"):
+        if getattr(cfg, name) < 1:
+            raise BadInput(f"--{name.replace('_', '-')} {getattr(cfg, name)}: must be at least 1")
+
+
+def train_checked(cfg: Config, run_dir, quiet: bool = False) -> dict:
+    """What train.py does: :func:`train` once the config's counts and folds are checked and ``run_dir``
+    is known to hold no run of another config."""
+    from leafjax.presets import run_config_changes
+
+    check_bookkeeping(cfg)
+    train_folds(cfg)  # a bad --validation-fold fails here, before any dataset is recorded
+    diff = run_config_changes(run_dir, cfg)
+    if diff:
+        raise BadInput(f"{run_dir} holds a run with a different config ({', '.join(diff)}); use a new --run-dir")
+    return train(cfg, run_dir, quiet=quiet)
+
+
 def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = False) -> list[dict]:
     """Trains one config under several seeds at once (a vmapped seed axis), one run dir each."""
     cfgs = [dataclasses.replace(cfg, seed=s) for s in seeds]
