@@ -1,30 +1,13 @@
 """Meta-train a method: ``python train.py --preset NAME --run-dir DIR [overrides]``.
 
-Writes DIR/config.json, orbax checkpoints under DIR/checkpoints/ and DIR/metrics.csv; resumes
-from the latest checkpoint when DIR already holds one.
+The program is :mod:`leafjax.cli_train`, installed as the ``leafjax-train`` command.
 """
 
-from __future__ import annotations
+from leafjax.cli_train import main
 
-from leafjax.cli import BadInput, parse_with_preset, run_main
-
-
-def _args(p):
-    p.add_argument("--run-dir", help="run directory (created; resumed if it holds a run)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-
-
-def main(argv: list[str]) -> int:
-    from leafjax import progress
-    from leafjax.trainer import train_checked
-
-    args, cfg = parse_with_preset(argv, "train.py", _args)
-    progress.set_quiet(args.quiet)
-    if not args.run_dir:
-        raise BadInput("--run-dir DIR is required")
-    train_checked(cfg, args.run_dir, quiet=args.quiet)
-    return 0
-
+__all__ = ["main"]  # what the tests and experiments call: main(argv) -> exit status
 
 if __name__ == "__main__":
-    run_main(main)
+    from leafjax.cli_train import entry
+
+    entry()
