@@ -1,5 +1,5 @@
 """Bring-your-own demonstrations: the converter's validation, and demos recorded by a controller
-outside the project scoring like the project's own demos of the same flaw (README's example)."""
+outside the project scoring like the project's own demos of the same flaw (docs/usage.md's worked example)."""
 
 from pathlib import Path
 
@@ -97,7 +97,7 @@ def test_the_command_exits_2_with_one_line(tmp_path):
 
 @pytest.mark.slow
 def test_own_controller_demos_score_like_the_projects(tmp_path, biased_demos_100, capsys):
-    """README's worked example, small: 100 tasks (20 in the evaluated fold), 60 episodes each side,
+    """docs/usage.md's worked example, small: 100 tasks (20 in the evaluated fold), 60 episodes each side,
     against the project's demos of the same flaw (10 cm, the checkpoint's bias direction)."""
     import importlib.util
 

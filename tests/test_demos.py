@@ -128,7 +128,7 @@ def test_mixed_draws_several_flaws(family):
 
 def test_more_tasks_begin_with_the_fewer_tasks_dataset(family):
     """A dataset of 2N tasks starts with the N-task dataset's tasks and demos, so each fold's first tasks and
-    a held-out evaluation's first episodes are the same (Table 2's +tasks2000 row, README)."""
+    a held-out evaluation's first episodes are the same (Table 2's +tasks2000 row, docs/experiment-log.md)."""
     cfg = small("mixed")
     few, more = (demos.generate(family, dataclasses.replace(cfg, n_tasks=n)) for n in (cfg.n_tasks, 2 * cfg.n_tasks))
     head = jax.tree.map(lambda x: np.asarray(x)[: cfg.n_tasks], more)

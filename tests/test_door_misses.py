@@ -1,4 +1,4 @@
-"""experiments.door_misses' sorting of an episode, by hand (the rollouts are the shipped runs', README)."""
+"""experiments.door_misses' sorting of an episode, by hand (the rollouts are the shipped runs', docs/experiment-log.md)."""
 
 from experiments.door_misses import OUTCOMES, outcome
 
