@@ -1,52 +1,127 @@
-"""Copies trained runs into a small folder that ships with the repo, for ``eval.py`` to re-check.
+"""Ships trained runs with the repo: their parameters only, and a manifest to check them by.
 
-    python -m experiments.ship results/runs/table2/door/leaf-critic checkpoints/table2/door/leaf-critic
+    python -m experiments.ship --preset door-gesture   # results/runs/recipes/P/seedS -> checkpoints/P/seedS
+    python -m experiments.ship SRC DEST                # any folder of seed* run dirs, or one run dir
+    python -m experiments.ship --verify                # every file against checkpoints/MANIFEST.json
 
-Each ``seed*`` run dir of the source becomes one of the destination with its config.json,
-metrics.csv, learning curve and only the checkpoint that ``eval.py`` would use (the newest usable
-one), so the copy evaluates exactly like the original.  A cell's ``train.json`` (which seeds trained
-together, on which devices) is copied too, so the copy can be resumed in the same seed groups.
+A shipped run dir holds config.json, metrics.csv, learning_curve.png and ``params/``: theta, alpha and
+phi of the checkpoint eval.py would use, and its iteration (no optimiser state, so it evaluates exactly
+like the original but cannot be resumed).  ``--preset`` ships the seeds that ``results/seeds/P.json``
+scored and records each in ``checkpoints/MANIFEST.json`` with its cell, seed, held-out count and the
+sha256 of every file.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 from pathlib import Path
 
-from experiments.table import TRAIN_RECORD
 from leafjax import checkpoint, plots
 from leafjax.evaluate import learner_for
-from leafjax.trainer import latest_state
+from leafjax.trainer import latest_params
+
+CHECKPOINTS = Path("checkpoints")
+MANIFEST = "MANIFEST.json"
+RUNS = Path("results/runs/recipes")
+SEEDS = Path("results/seeds")
 
 
 def ship_run(src: Path, dest: Path) -> int:
-    """Copies run ``src`` into ``dest`` (replaced); returns the iteration of the checkpoint shipped."""
+    """Copies run ``src`` into ``dest`` (replaced), its parameters only; returns their iteration."""
     cfg = checkpoint.read_config(src)
-    _, step = latest_state(learner_for(cfg), src, cfg)
+    params, step = latest_params(learner_for(cfg), src, cfg)
     if dest.exists():
         shutil.rmtree(dest)
-    (dest / "checkpoints").mkdir(parents=True)
+    dest.mkdir(parents=True)
     for name in ("config.json", "metrics.csv"):
         if (src / name).exists():
             shutil.copy2(src / name, dest / name)
-    shutil.copytree(src / "checkpoints" / str(step), dest / "checkpoints" / str(step))
+    checkpoint.save_params(dest, params, step)
     if (dest / "metrics.csv").exists():
         plots.learning_curve(dest)
     return step
 
 
+def file_hashes(run_dir: Path) -> dict[str, str]:
+    """``{path relative to run_dir: sha256}`` of every file in a shipped run dir."""
+    return {name: rec["sha256"] for name, rec in checkpoint.file_record(run_dir).items()}
+
+
+def read_manifest(root: Path) -> dict:
+    path = root / MANIFEST
+    return json.loads(path.read_text()) if path.exists() else {"runs": {}}
+
+
+def write_manifest(root: Path, manifest: dict) -> None:
+    manifest = {"runs": dict(sorted(manifest["runs"].items()))}
+    (root / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n")
+
+
+def ship_preset(preset: str, runs: Path = RUNS, seeds: Path = SEEDS, root: Path = CHECKPOINTS) -> list[str]:
+    """Ships every seed that ``seeds/P.json`` scored from ``runs/P/seedS`` to ``root/P/seedS`` and records
+    each in the manifest; the shipped iteration must be the one scored."""
+    result = json.loads((seeds / f"{preset}.json").read_text())
+    manifest = read_manifest(root)
+    shipped = []
+    for s in result["seeds"]:
+        name = f"{preset}/seed{s['seed']}"
+        step = ship_run(runs / name, root / name)
+        if step != s["checkpoint_iteration"]:
+            raise SystemExit(f"{runs / name}: its newest checkpoint is iteration {step}, "
+                             f"{seeds / f'{preset}.json'} scored {s['checkpoint_iteration']}")
+        manifest["runs"][name] = {
+            "cell": preset, "seed": s["seed"], "fold": result["fold"], "episodes": s["episodes"],
+            "successes": s["successes"], "control_successes": s["control"]["successes"],
+            "checkpoint_iteration": step, "config_fingerprint": result["config_fingerprint"],
+            "files": file_hashes(root / name),
+        }
+        shipped.append(name)
+    write_manifest(root, manifest)
+    return shipped
+
+
+def verify(root: Path = CHECKPOINTS) -> list[str]:
+    """What does not match the manifest: a listed file missing or altered, a file or run dir not listed."""
+    runs = read_manifest(root)["runs"]
+    problems = []
+    for name, entry in runs.items():
+        have = file_hashes(root / name) if (root / name).is_dir() else {}
+        for f, sha in entry["files"].items():
+            if f not in have:
+                problems.append(f"{root / name / f}: missing")
+            elif have[f] != sha:
+                problems.append(f"{root / name / f}: sha256 differs from the manifest")
+        problems += [f"{root / name / f}: not in the manifest" for f in sorted(set(have) - set(entry["files"]))]
+    listed = {root / name for name in runs}
+    problems += [f"{d.parent}: a run dir not in the manifest" for d in sorted(root.glob("**/config.json"))
+                 if d.parent not in listed]
+    return problems
+
+
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("src", type=Path, help="a folder of seed* run dirs (a table's cell), or one run dir")
-    p.add_argument("dest", type=Path)
+    p = argparse.ArgumentParser(prog="python -m experiments.ship", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("src", type=Path, nargs="?", help="a folder of seed* run dirs (a table's cell), or one run dir")
+    p.add_argument("dest", type=Path, nargs="?")
+    p.add_argument("--preset", help="ship the seeds results/seeds/P.json scored, into checkpoints/P/")
+    p.add_argument("--verify", action="store_true", help="check checkpoints/ against its MANIFEST.json")
     args = p.parse_args(argv)
+    if args.verify:
+        problems = verify()
+        print("\n".join(problems) or f"{len(read_manifest(CHECKPOINTS)['runs'])} run dirs match {CHECKPOINTS / MANIFEST}")
+        return 1 if problems else 0
+    if args.preset:
+        for name in ship_preset(args.preset):
+            print(f"shipped {CHECKPOINTS / name}")
+        return 0
+    if not (args.src and args.dest):
+        p.error("give SRC DEST, --preset P or --verify")
     runs = sorted(args.src.glob("seed*")) or [args.src]
     for run in runs:
         dest = args.dest / run.name if run != args.src else args.dest
         print(f"{run} -> {dest} (iteration {ship_run(run, dest)})")
-    if (args.src / TRAIN_RECORD).exists():
-        shutil.copy2(args.src / TRAIN_RECORD, args.dest / TRAIN_RECORD)
     return 0
 
 

@@ -1,5 +1,8 @@
 """Orbax checkpoints of the whole TrainState, with the config as JSON beside them.
 
+A shipped run dir (``experiments.ship``) holds instead ``params/``: the meta-learned parameters alone
+(theta, alpha, phi) and the iteration they come from, which is all an evaluation needs.
+
 Each saved step also gets ``integrity.json`` (the size and sha256 of every file orbax wrote), so
 that a truncated, deleted or altered file is found before restoring and named in the warning
 that skips it.  Checkpoints written before that record existed are checked by restoring them.
@@ -109,6 +112,43 @@ def damage(directory: Path) -> str | None:
         if _sha256(path) != written["sha256"]:
             return f"{name} differs from what was written (sha256)"
     return None
+
+
+# ---- parameters only (shipped run dirs) ------------------------------------------------------
+PARAMS = "params"
+
+
+def params_path(run_dir) -> Path:
+    return Path(run_dir).absolute() / PARAMS
+
+
+def save_params(run_dir, params, step: int) -> None:
+    """Writes ``params`` (a MetaParams) and ``step`` as ``run_dir/params`` (replaced), with its integrity record."""
+    path = params_path(run_dir)
+    if path.exists():
+        shutil.rmtree(path)
+    with ocp.StandardCheckpointer() as ckpt:
+        ckpt.save(path, {"params": params, "step": step})
+    write_integrity(path)
+
+
+def restore_params(run_dir, target):
+    """``run_dir/params`` restored into ``target``'s structure (a MetaParams): (params, step), or None
+    where the run dir has no such folder.  Damage or arrays that do not fit ``target`` raise
+    :class:`RunDirError`: a shipped run has no older checkpoint to fall back to."""
+    path = params_path(run_dir)
+    if not path.exists():
+        return None
+    problem = damage(path)
+    if problem:
+        raise RunDirError(f"{path}: {problem}")
+    abstract = {"params": jax.tree.map(ocp.utils.to_shape_dtype_struct, target), "step": 0}
+    with ocp.StandardCheckpointer() as ckpt:
+        mismatch = shape_mismatch(ckpt.metadata(path).item_metadata, {"params": abstract["params"]})
+        if mismatch:
+            raise RunDirError(f"{path}: {mismatch}: the run's config does not match its parameters")
+        restored = ckpt.restore(path, abstract)
+    return restored["params"], int(restored["step"])
 
 
 # ---- restoring -------------------------------------------------------------------------------

@@ -130,18 +130,28 @@ def learner_for(cfg) -> Learner:
     return Learner(cfg, family_of(cfg))
 
 
+def checkpoint_dir(run_dir, step: int) -> Path:
+    """Where a run's parameters of iteration ``step`` are read from: a shipped run's ``params/``, else
+    ``checkpoints/STEP``."""
+    from leafjax.checkpoint import params_path
+
+    shipped = params_path(run_dir)
+    return shipped if shipped.exists() else Path(run_dir).absolute() / "checkpoints" / str(step)
+
+
 def restore_params(learner: Learner, run_dirs, cfgs, log=print):
     """The runs' meta-parameters, stacked on a leading seed axis (None for bc-few: it has none), and
     the iteration of the checkpoint each came from."""
-    from leafjax.trainer import latest_state, stack
+    from leafjax.trainer import latest_params, stack
 
     if learner.method.kind == "bc-few":
         return None, [None] * len(run_dirs)
     states, used = [], []
     for d, c in zip(run_dirs, cfgs):
-        state, step = latest_state(learner, d, c)
-        log(f"using checkpoint {Path(d).absolute() / 'checkpoints' / str(step)} (iteration {step})")
-        states.append(state.params)
+        params, step = latest_params(learner, d, c)
+        where = checkpoint_dir(d, step)
+        log(f"using checkpoint {where} (iteration {step})")
+        states.append(params)
         used.append(step)
     return stack(states), used
 

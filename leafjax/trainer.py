@@ -97,10 +97,20 @@ def latest_state(learner: Learner, run_dir, cfg: Config):
     return state, step
 
 
+def latest_params(learner: Learner, run_dir, cfg: Config) -> tuple[MetaParams, int]:
+    """``run_dir``'s meta-learned parameters (theta, alpha, phi) and their iteration: a shipped run's
+    ``params/``, else its newest usable checkpoint's."""
+    shipped = checkpoint.restore_params(run_dir, learner.init_params(jax.random.PRNGKey(cfg.seed)))
+    if shipped is not None:
+        return shipped
+    state, step = latest_state(learner, run_dir, cfg)
+    return state.params, step
+
+
 def run_params(run_dir) -> tuple[Config, MetaParams]:
     """``run_dir``'s config and the meta-learned parameters (theta, alpha, phi) of its latest checkpoint."""
     cfg = checkpoint.read_config(run_dir)
-    return cfg, latest_state(Learner(cfg, family_of(cfg)), run_dir, cfg)[0].params
+    return cfg, latest_params(Learner(cfg, family_of(cfg)), run_dir, cfg)[0]
 
 
 def init_source(cfg: Config) -> Path:
@@ -216,6 +226,9 @@ def train_checked(cfg: Config, run_dir, quiet: bool = False) -> dict:
 
     check_bookkeeping(cfg)
     train_folds(cfg)  # a bad --validation-fold fails here, before any dataset is recorded
+    if checkpoint.params_path(run_dir).exists():
+        raise BadInput(f"{run_dir} is a shipped run (parameters only, no optimiser state): it cannot be resumed; "
+                       "train into a new --run-dir")
     diff = run_config_changes(run_dir, cfg)
     if diff:
         raise BadInput(f"{run_dir} holds a run with a different config ({', '.join(diff)}); use a new --run-dir")

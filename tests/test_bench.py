@@ -94,10 +94,10 @@ def test_process_age_counts_from_the_process_start():
 def test_time_to_success_row_config_is_the_tables(tmp_path, monkeypatch):
     """--row takes the row's settings and theta source from the table that trains the preset."""
     import experiments.table as table
-    from experiments.table2 import DOOR_METRIC_STEP_DOWN
-    cfg = time_to_success.row_config("door-gesture", "leaf-metric+step200", 5)
-    assert (cfg.method, cfg.iterations, cfg.seed, cfg.init_from) == ("leaf-metric", 5, 0, "")
-    assert cfg.meta_lr_drop_at == DOOR_METRIC_STEP_DOWN["meta_lr_drop_at"] == 200
+    from experiments.table2 import TABLE2
+    cfg = time_to_success.row_config("door-gesture", "leaf-critic+mixed", 5)
+    assert (cfg.method, cfg.iterations, cfg.seed, cfg.init_from) == ("leaf-critic", 5, 0, "")
+    assert cfg.data.flaw == TABLE2.row("leaf-critic+mixed").flaw == "mixed"
     with pytest.raises(SystemExit, match="has rows"):
         time_to_success.row_config("door-gesture", "no-such-row", 5)
     with pytest.raises(SystemExit, match="no table trains"):

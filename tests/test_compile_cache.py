@@ -3,11 +3,13 @@ process of the same run compiles nothing new."""
 
 import csv
 import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 import pytest
-from clitools import run_process
+from clitools import ROOT
 
 from leafjax import compile_cache
 
@@ -54,8 +56,10 @@ def test_a_second_train_process_compiles_nothing(tmp_path, tiny_data_dir):
     walls, steps, entries = [], [], []
     for i in range(2):
         t = time.perf_counter()
-        r = run_process("train.py", "--preset", "tiny", "--iterations", "1", "--run-dir", tmp_path / f"run{i}",
-                        "--data-dir", tiny_data_dir, "--quiet", env=env)
+        # not run_process: it merges os.environ back in, and with it the two settings removed above
+        r = subprocess.run([sys.executable, "train.py", "--preset", "tiny", "--iterations", "1", "--run-dir",
+                            str(tmp_path / f"run{i}"), "--data-dir", str(tiny_data_dir), "--quiet"],
+                           cwd=ROOT, capture_output=True, text=True, timeout=900, env=env)
         walls.append(time.perf_counter() - t)
         assert r.returncode == 0, r.stderr[-3000:]
         steps.append(first_step_s(tmp_path / f"run{i}"))

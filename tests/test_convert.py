@@ -14,7 +14,7 @@ from leafjax.demos import N_FOLDS, DemoError, load_fold
 from leafjax.evaluate import wilson_interval
 from tasks.registry import make
 
-CHECKPOINT = ROOT / "checkpoints/table1/point_nav/leaf-metric/seed0"
+CHECKPOINT = ROOT / "checkpoints/point_nav-biased/seed100"
 
 
 def episode(task_idx: int, t: int = 50, **overrides) -> dict:

@@ -16,7 +16,7 @@ from leafjax import convert as convert_cli  # noqa: E402
 from leafjax.demos import N_FOLDS  # noqa: E402
 from tasks.registry import make  # noqa: E402
 
-CHECKPOINT = ROOT / "checkpoints/table1/point_nav/leaf-metric/seed0"
+CHECKPOINT = ROOT / "checkpoints/point_nav-biased/seed100"
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,7 @@
 
 from experiments.policy_noise import noise_rows
 
-RUN = "checkpoints/table1/point_nav/leaf-metric/seed0"
+RUN = "checkpoints/point_nav-biased/seed100"
 
 
 def test_sampled_std_reaches_the_actions():

@@ -13,6 +13,7 @@ from experiments.table import Row, Table
 from leafjax import checkpoint
 from leafjax.config import to_dict
 from leafjax.evaluate import evaluate_runs
+from leafjax.presets import get_preset
 
 TINY = Table(
     name="tinytable",
@@ -58,11 +59,10 @@ def test_train_then_eval_stages(results_dir, monkeypatch):
     md = (results_dir / "tinytable.md").read_text()
     assert "| 3/3 |" in md and "| - |" in md
 
-    # shipped copies (config, metrics, the one checkpoint eval uses) evaluate exactly like the runs
+    # shipped copies (config, metrics, the parameters eval uses, no optimiser state) evaluate exactly like the runs
     assert ship.main([str(cell), str(results_dir / "shipped")]) == 0
     shipped = results_dir / "shipped" / "seed1"
-    assert sorted(p.name for p in (shipped / "checkpoints").iterdir()) == ["3"]
-    assert json.loads((results_dir / "shipped" / "train.json").read_text()) == record  # resumable in its seed groups
+    assert (shipped / "params").is_dir() and not (shipped / "checkpoints").exists()
     again = evaluate_runs([shipped], episodes=8, log=lambda *_: None)[0]
     assert again["success_rate"] == leaf["per_seed"][1] and again["checkpoint_iteration"] == 3
 
@@ -126,60 +126,36 @@ def test_data_stage_records_the_cells_datasets_and_trains_nothing(tmp_path, monk
 
 
 def test_pick_meta_imitation_row_is_its_100_iterations_and_a_smoke_test_overrides_it():
-    """Pick's θ source trained 100 iterations (its LeaF rows started from those); door's the preset's 600."""
+    """Pick's θ source trained 100 iterations (its LeaF rows start from those); door's the preset's."""
     from experiments.table2 import TABLE2
 
     row = TABLE2.row("meta-imitation")
     assert table.cell_config(TABLE2, "pick", row, None).iterations == 100
-    assert table.cell_config(TABLE2, "door", row, None).iterations == 600
+    assert table.cell_config(TABLE2, "door", row, None).iterations == get_preset("door-gesture").iterations
     assert table.cell_config(TABLE2, "pick", row, 3).iterations == 3  # --iterations (smoke tests) over the row's
 
 
-def test_a_variant_row_has_its_own_key_run_dir_and_config():
-    """Table 2's door leaf-metric with the KL early stop: a second leaf-metric row, apart from the first."""
-    from experiments.table2 import DOOR_METRIC_TARGET_KL, TABLE2
+def test_table2_has_the_papers_rows_and_door_mixed_is_its_preset():
+    """One row per row of the paper's Table 2; its mixed-demos cell is the door-mixed preset, unchanged."""
+    from experiments.table2 import TABLE2
 
+    assert [r.key for r in TABLE2.rows] == ["bc-few", "bc-many", "meta-imitation", "leaf-l2", "leaf-metric",
+                                             "leaf-critic", "leaf-critic+mixed"]
+    mixed = table.cell_config(TABLE2, "door", TABLE2.row("leaf-critic+mixed"), None)
+    assert mixed == get_preset("door-mixed")
+    assert table.cell_config(TABLE2, "door", TABLE2.row("leaf-critic"), None) == get_preset("door-gesture")
+
+
+def test_a_variant_row_has_its_own_key_run_dir_and_config():
+    """A second row of one method (a variant) has its own key, run dir and config over the preset's."""
     assert Row("m", "leaf-critic", {}, flaw="mixed", variant="kl").key == "leaf-critic+mixed+kl"
-    kl_row, plain = TABLE2.row("leaf-metric+kl"), TABLE2.row("leaf-metric")
-    cfg = table.cell_config(TABLE2, "door", kl_row, None)
-    assert (cfg.method, cfg.data.flaw, cfg.target_kl) == ("leaf-metric", "gesture", DOOR_METRIC_TARGET_KL) and cfg.target_kl > 0
-    assert table.cell_config(TABLE2, "door", plain, None).target_kl == 0
-    assert table.cell_root(TABLE2, "door", kl_row) != table.cell_root(TABLE2, "door", plain)
-    more = Row("m", "leaf-l2", {"point_nav": 1}, data={"point_nav": {"n_tasks": 70}}, variant="t70")
-    more_cfg, base_cfg = (table.cell_config(TINY, "point_nav", r, None) for r in (more, TINY.row("leaf-l2")))
-    assert table.config_changes(more_cfg, base_cfg) == ["data.n_tasks"] and more_cfg.data.n_tasks == 70
-    step = table.cell_config(TABLE2, "door", TABLE2.row("leaf-metric+step200"), None)  # the third: only the step-down
-    assert table.config_changes(step, table.cell_config(TABLE2, "door", plain, None)) == ["meta_lr_drop", "meta_lr_drop_at"]
-    assert (step.meta_lr_drop_at, step.meta_lr_drop) == (200, 0.1)
-    mixed, capped = (table.cell_config(TABLE2, "door", TABLE2.row(k), None)
-                     for k in ("leaf-critic+mixed", "leaf-critic+mixed+cap125"))  # only the reward's cap differs
-    assert table.config_changes(capped, mixed) == ["door_progress_cap"] and capped.door_progress_cap == 1.25
-    assert capped.data == mixed.data and capped.data.flaw == "mixed"  # so both rows use one dataset
-    linear, long = (table.cell_config(TABLE2, "pick", TABLE2.row(k), None)
-                    for k in ("leaf-metric+linear", "leaf-metric+linear-long"))  # only the schedule's length differs
-    assert table.config_changes(long, linear) == ["iterations", "meta_lr_drop_at"]
-    assert (linear.iterations, linear.meta_lr_drop_at, long.iterations, long.meta_lr_drop_at) == (600, 430, 800, 600)
-    assert long.data == linear.data and long.init_from == linear.init_from  # one dataset, one theta source
-    critic, critic_long = (table.cell_config(TABLE2, "pick", TABLE2.row(k), None) for k in ("leaf-critic", "leaf-critic+long"))
-    assert table.config_changes(critic_long, critic) == ["iterations", "meta_lr_drop_at"]
-    assert (critic_long.iterations, critic_long.meta_lr_drop_at) == (long.iterations, long.meta_lr_drop_at)
-    critic_envs = table.cell_config(TABLE2, "pick", TABLE2.row("leaf-critic+long-envs40"), None)
-    assert table.config_changes(critic_envs, critic_long) == ["envs_per_task"] and critic_envs.envs_per_task == 40
-    critic_470 = table.cell_config(TABLE2, "pick", TABLE2.row("leaf-critic+envs40-step470"), None)
-    assert table.config_changes(critic_470, critic_envs) == ["iterations", "meta_lr_drop_at"]
-    assert (critic_470.iterations, critic_470.meta_lr_drop_at, critic_470.meta_lr_drop) == (700, 470, 0.1)
-    stepped = table.cell_config(TABLE2, "door", TABLE2.row("leaf-critic+mixed+cap125-step100"), None)
-    assert table.config_changes(stepped, capped) == ["meta_lr_drop", "meta_lr_drop_at"] and stepped.data == mixed.data
-    assert (stepped.meta_lr_drop_at, stepped.meta_lr_drop, stepped.door_progress_cap) == (100, 0.1, 1.25)
-    envs = table.cell_config(TABLE2, "door", TABLE2.row("leaf-critic+mixed+cap125-step100-envs40"), None)
-    assert table.config_changes(envs, stepped) == ["envs_per_task"] and envs.envs_per_task == 40 == 2 * stepped.envs_per_task
-    linear_envs = table.cell_config(TABLE2, "pick", TABLE2.row("leaf-metric+linear-envs40"), None)
-    assert table.config_changes(linear_envs, linear) == ["envs_per_task"] and linear_envs.data == linear.data
-    envs_long = table.cell_config(TABLE2, "pick", TABLE2.row("leaf-metric+linear-envs40-long"), None)
-    assert table.config_changes(envs_long, linear_envs) == ["iterations"] and envs_long.iterations == 800
-    assert envs_long.meta_lr_drop_at == linear_envs.meta_lr_drop_at == 430  # so it resumes the fourth row at 600
-    tasks = table.cell_config(TABLE2, "door", TABLE2.row("leaf-critic+mixed+cap125-step100-envs40-tasks2000"), None)
-    assert table.config_changes(tasks, envs) == ["data.n_tasks"] and tasks.data.n_tasks == 2000
+    more = Row("m", "leaf-l2", {"point_nav": 1}, data={"point_nav": {"n_tasks": 70}}, config={"point_nav": {"target_kl": 0.2}},
+               variant="t70")
+    plain = TINY.row("leaf-l2")
+    more_cfg, base_cfg = (table.cell_config(TINY, "point_nav", r, None) for r in (more, plain))
+    assert table.config_changes(more_cfg, base_cfg) == ["data.n_tasks", "target_kl"]
+    assert more_cfg.data.n_tasks == 70 and more_cfg.target_kl == 0.2
+    assert table.cell_root(TINY, "point_nav", more) != table.cell_root(TINY, "point_nav", plain)
 
 
 def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch):
@@ -230,35 +206,3 @@ def test_eval_refuses_checkpoints_trained_under_another_definition(results_dir):
     checkpoint.write_config(root / "seed0", dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, flaw="noisy")))
     with pytest.raises(SystemExit, match=r"seed0: trained with another config .*fields data\.flaw\)"):
         table.eval_cell(TINY, "point_nav", row, [0], episodes=2, iterations=None)
-
-
-def shipped_row_config(tab, cell_dir: Path):
-    """``cell_dir``'s (FAMILY/ROW) row config now, after checking every seed dir under it trained with it."""
-    cfg = table.cell_config(tab, cell_dir.parent.name, tab.row(cell_dir.name), None)
-    for seed_dir in sorted(cell_dir.glob("seed*")):
-        assert table.config_changes(checkpoint.read_config(seed_dir), cfg) == [], seed_dir
-    return cfg
-
-
-def test_shipped_cells_are_their_rows_current_definition():
-    """Each cell shipped under checkpoints/ trained under its table row's config now, and the table's
-    cell carries that config's fingerprint: a row redefined without retraining fails here."""
-    from experiments.tables import TABLES
-
-    root = Path(__file__).resolve().parents[1]
-    checked = 0
-    for tab in TABLES:
-        cells = {(r["family"], r.get("key", r["method"])): r for r in json.loads((root / f"results/{tab.name}.json").read_text())["rows"]}
-        for cell_dir in sorted((root / "checkpoints" / tab.name).glob("*/*")):
-            family, key = cell_dir.parent.name, cell_dir.name
-            cfg = shipped_row_config(tab, cell_dir)
-            assert cells[(family, key)]["config"] == table.config_fingerprint(cfg), cell_dir
-            assert table.staleness(tab, cells[(family, key)]) is None
-            checked += 1
-        for cell_dir in sorted((root / "checkpoints" / "unfinished" / tab.name).glob("*/*")):  # kept to resume
-            family, key = cell_dir.parent.name, cell_dir.name
-            cfg = shipped_row_config(tab, cell_dir)
-            for seed_dir in sorted(cell_dir.glob("seed*")):
-                assert checkpoint.manager(seed_dir, cfg.keep_checkpoints).latest_step() < cfg.iterations, seed_dir
-            assert (family, key) not in cells, f"{cell_dir} is unfinished but its table has the cell"
-    assert checked >= 12  # 2 Table 1 cells, 10 Table 2 cells (2026-12-22)

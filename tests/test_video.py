@@ -10,7 +10,7 @@ from clitools import ROOT, error_lines, last_json, run_in_process, run_process
 import eval as eval_cli
 from tasks.registry import make
 
-CHECKPOINT = ROOT / "checkpoints/table1/point_nav/leaf-metric/seed0"
+CHECKPOINT = ROOT / "checkpoints/point_nav-biased/seed100"
 
 
 @pytest.mark.parametrize("name, where", [

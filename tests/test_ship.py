@@ -1,0 +1,90 @@
+"""The shipped checkpoints: parameters only, each file in checkpoints/MANIFEST.json, each seed its
+preset's config, and its count the one results/seeds scored."""
+
+import dataclasses
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+from clitools import last_json, run_process
+
+from experiments import ship
+from leafjax import checkpoint
+from leafjax.checkpoint import RunDirError
+from leafjax.cli import BadInput
+from leafjax.evaluate import evaluate_runs
+from leafjax.presets import get_preset
+from leafjax.trainer import train, train_checked
+
+ROOT = Path(__file__).resolve().parents[1]
+CHECKPOINTS = ROOT / "checkpoints"
+MANIFEST = ship.read_manifest(CHECKPOINTS)["runs"]
+
+
+def test_every_shipped_file_is_the_manifests():
+    assert MANIFEST, "checkpoints/MANIFEST.json lists no run"
+    assert ship.verify(CHECKPOINTS) == []
+
+
+@pytest.mark.parametrize("name", sorted(MANIFEST))
+def test_a_shipped_seed_is_its_preset_and_its_scored_count(name):
+    entry = MANIFEST[name]
+    assert checkpoint.read_config(CHECKPOINTS / name) == dataclasses.replace(get_preset(entry["cell"]), seed=entry["seed"])
+    result = json.loads((ROOT / "results" / "seeds" / f"{entry['cell']}.json").read_text())
+    (scored,) = [s for s in result["seeds"] if s["seed"] == entry["seed"]]
+    assert (entry["successes"], entry["control_successes"], entry["checkpoint_iteration"], entry["episodes"]) == (
+        scored["successes"], scored["control"]["successes"], scored["checkpoint_iteration"], 200)
+    assert entry["fold"] == result["fold"] == 4 and not result["validation"]
+    assert not (CHECKPOINTS / name / "checkpoints").exists()  # parameters only, no optimiser state
+
+
+def test_verify_names_an_altered_missing_or_extra_file(tmp_path):
+    name = sorted(MANIFEST)[0]
+    root = tmp_path / "checkpoints"
+    shutil.copytree(CHECKPOINTS / name, root / name)
+    ship.write_manifest(root, {"runs": {name: MANIFEST[name]}})
+    assert ship.verify(root) == []
+    (root / name / "metrics.csv").write_text("altered\n")
+    (root / name / "learning_curve.png").unlink()
+    (root / name / "notes.txt").write_text("x")
+    shutil.copytree(root / name, root / "other" / "seed0")
+    problems = "\n".join(ship.verify(root))
+    assert "metrics.csv: sha256 differs" in problems and "learning_curve.png: missing" in problems
+    assert "notes.txt: not in the manifest" in problems and "other/seed0: a run dir not in the manifest" in problems
+
+
+@pytest.fixture(scope="module")
+def shipped_tiny(tmp_path_factory, tiny_data_dir):
+    """A tiny run and its parameters-only copy."""
+    base = tmp_path_factory.mktemp("ship")
+    cfg = dataclasses.replace(get_preset("tiny"), data_dir=str(tiny_data_dir))
+    train(cfg, base / "run", quiet=True)
+    assert ship.ship_run(base / "run", base / "shipped") == 3
+    return cfg, base / "run", base / "shipped"
+
+
+def test_a_shipped_run_evaluates_as_the_run_and_cannot_be_resumed(shipped_tiny):
+    cfg, run, shipped = shipped_tiny
+    ours, theirs = (evaluate_runs([d], episodes=8, log=lambda *_: None)[0] for d in (run, shipped))
+    assert ours["successes"] == theirs["successes"] and theirs["checkpoint_iteration"] == 3
+    with pytest.raises(BadInput, match="cannot be resumed"):
+        train_checked(cfg, shipped, quiet=True)
+
+
+def test_damaged_shipped_parameters_are_named(shipped_tiny, tmp_path):
+    _, _, shipped = shipped_tiny
+    broken = tmp_path / "broken"
+    shutil.copytree(shipped, broken)
+    data = sorted(p for p in (broken / "params").rglob("*") if p.is_file() and p.stat().st_size > 100)[-1]
+    data.write_bytes(b"\0" * data.stat().st_size)
+    with pytest.raises(RunDirError, match="differs from what was written"):
+        evaluate_runs([broken], episodes=2, log=lambda *_: None)
+
+
+@pytest.mark.slow
+def test_eval_py_gives_a_shipped_point_nav_seed_its_count():
+    name = "point_nav-biased/seed100"
+    r = run_process("eval.py", CHECKPOINTS / name, "--episodes", "200", "--quiet")
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert abs(last_json(r.stdout)["successes"] - MANIFEST[name]["successes"]) <= 3
