@@ -6,8 +6,8 @@ This stands in for demonstrations recorded outside leafjax: the controller below
 and uses nothing of the project's scripted expert or its demo recorder.  It drives the point in a
 straight line at a constant ``--speed`` (a fraction of full speed) towards where it *thinks* the
 goal is, braking linearly inside 5 cm, and it aims ``--bias`` metres off the goal (its own flaw;
-the default is 10 cm in the direction the shipped ``checkpoints/table1/point_nav`` runs were
-trained with).
+the default is 10 cm in the direction of the ``point_nav-biased`` preset's dataset, data seed 0, which
+the shipped ``checkpoints/point_nav-biased`` runs were trained on).
 
 Each episode file holds what ``python -m leafjax.convert`` reads (see docs/demos.md):
 ``obs`` [50, 12] float32, ``actions`` [50, 2] float32, ``task.targets`` [2, 2] float32 and

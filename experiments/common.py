@@ -22,7 +22,7 @@ def adapted_episodes(run_dir, episodes: int, measure, demos_path=None, fold=None
     """Runs ``measure(learner, theta', task, traj, demos)`` on ``episodes`` mean-action episodes of a run's
     adapted policy (episode e on task e mod N of the fold, as eval.py deals them; default: the run's
     held-out fold of its own demos) and returns its outputs as numpy arrays ``[episodes, ...]``.
-    The diagnostics (reacher_misses, slot_choice) share this; ``learner_for`` names the config.
+    ``learner_for`` names the config.
     ``inner_steps``: the adaptation's step count (default: the run's).  ``action_stds`` (a list): each
     episode's adapted policy also samples its actions with each of these standard deviations in place
     of its own (as PPO's rollouts explore), from the same start state; the outputs are then

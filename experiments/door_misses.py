@@ -1,14 +1,14 @@
 """Why a door run's adapted policies fail: the wrong door, or the right handle not opened far enough.
 
-    python -m experiments.door_misses checkpoints/table2/door/leaf-metric+step100/seed2 [--episodes 200] [--fold K] [--demos DIR]
+    python -m experiments.door_misses checkpoints/door-gesture/seed100 [--episodes 200] [--fold K] [--demos DIR]
 
 Adapts on each held-out task's demos (or fold K's, a validation fold's say; episode e on task e mod
 N, as eval.py deals them; ``--demos``: the fold of another dataset of the run's config, new tasks
 say), rolls the mean action out and sorts each episode into one outcome (``OUTCOMES``) by the
 handles' largest displacement from their closed places over the episode and the handle the grasp
 centre came nearest to.  Prints the counts, and for the successes and the failures the goal
-handle's largest displacement against the task's 20 cm.  README's Table 2 section quotes its output
-for four door rows (results/door_misses.txt) and for `+tasks2000` on new tasks.
+handle's largest displacement against the task's 20 cm.  Its output for the earlier door rows
+(results/door_misses.txt) is in git history.
 """
 
 from __future__ import annotations

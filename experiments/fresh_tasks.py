@@ -1,9 +1,9 @@
-"""Shipped cells on tasks that no run trained on and no choice of row was made on.
+"""Shipped or trained cells on tasks that no run trained on and no choice of row was made on.
 
     python -m experiments.fresh_tasks CELL [CELL ...] [--data-seed 1] [--keep-bias] [--episodes 200] [--out FILE.jsonl]
 
-CELL is a folder of a row's seed runs (``checkpoints/table2/pick/leaf-critic+long``). Each cell's runs
-trained on folds 0-3 of the dataset their config names, and every row was scored on its fold 4. This
+CELL is a folder of a cell's seed runs (``checkpoints/door-gesture``, or a row's under
+``results/runs``). Each cell's runs trained on folds 0-3 of the dataset their config names, and every row was scored on its fold 4. This
 records the same config's dataset with another seed (new layouts, goals and demos; once, beside the
 others in the run's data dir) and evaluates the cell on its fold 4 with the run's inner steps and with 0
 (θ alone), as ``eval.py --demos DATASET --inner-steps K 0`` would. It prints each cell's pooled rate,

@@ -23,7 +23,7 @@ TABLE1 = Table(
         Row("LeaF (ours)", "leaf-metric", {"point_nav": 100, "reacher": 90}),
         # 4000 tasks (3200 to train on), not 1000: the 1000-task row fit its training tasks better than unseen
         # ones (0.957 on a training fold, 0.878 held out).  Chosen over 1000 on validation fold 0, never on the
-        # held-out fold, though by 0.3 points, inside the noise (`experiments.choose`, results/choose/; README)
+        # held-out fold, though by 0.3 points, inside the noise (`experiments.choose`; docs/experiment-log.md)
         Row("LeaF (ours), 4000 tasks", "leaf-metric", {"reacher": 90}, data={"reacher": {"n_tasks": 4000}},
             variant="tasks4000"),
     ],

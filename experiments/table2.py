@@ -25,7 +25,7 @@ PICK_CRITIC = {"critic_base": "linear", "init_from_loss": True, **PICK_LEAF}
 # those; the row says so, so that training it again gives the same source.  Its meta lr is constant, so
 # those 100 are a 100-iteration run's.  Trained on, the source changes: an H100 run of the preset's 600
 # (2026-12-22) ended with |alpha| 18.3 (4.3 at 100), and leaf-critic from it trained at 0.02-0.04
-# success over 150 iterations where from the shipped 100-iteration source it trained at 0.43-0.94 (README).
+# success over 150 iterations where from the then-shipped 100-iteration source it trained at 0.43-0.94 (README).
 PICK_META_IMITATION = {"iterations": 100}
 
 TABLE2 = Table(

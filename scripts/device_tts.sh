@@ -3,9 +3,10 @@
 #   BUDGET=560 RUNS="pick-gesture,--row,leaf-critic,--eval-every,25 reacher-biased" bash scripts/device_tts.sh
 # Each run is a preset and its flags, commas for spaces; it is capped by what is left of BUDGET seconds
 # (less 40 s for its last evaluation and the JSON) and skipped with 90 s or less left.  Datasets go under
-# data/ (recorded there when missing; the JSON says which).  Pick's LeaF rows start from the shipped
-# meta-imitation run, copied under results/runs first; with THETA=train, its seed 0 is trained in the
-# call instead (dataset recording and training timed in the log: pick's time to success end to end).
+# data/ (recorded there when missing; the JSON says which).  Pick's LeaF rows start from pick's
+# meta-imitation run, copied under results/runs first from checkpoints/table2/pick/meta-imitation, which no
+# longer ships (`git checkout 5bcbef7 -- checkpoints/table2/pick/meta-imitation` before the call); with
+# THETA=train, its seed 0 is trained in the call instead (dataset recording and training timed in the log: pick's time to success end to end).
 # Each JSON and its log come back under $OUT.
 source scripts/device_lib.sh
 mkdir -p results/runs/table2/pick
