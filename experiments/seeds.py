@@ -2,9 +2,11 @@
 
     python -m experiments.seeds --preset door-gesture --seeds 100 101 102 103 104
     python -m experiments.seeds --preset door-gesture --seeds 0 1 2 --validation-fold 3   # development
+    python -m experiments.seeds --preset point_nav-biased --method meta-imitation         # a baseline's row
 
 Each seed's config is ``get_preset(P)`` with only its seed changed (and, for development, the
-validation fold kept out of training).  The seeds train as one vmapped run under
+validation fold kept out of training); ``--method`` scores a table's other row of the preset (a
+baseline), written as ``P+METHOD``.  The seeds train as one vmapped run under
 ``results/runs/recipes/P/seedS`` (``--stage train``, resumable across calls), then each is evaluated
 once on the held-out fold (or the validation fold), with the same checkpoint's ``--inner-steps 0``
 control beside it (``--stage eval``).  The result is ``results/seeds/P.json`` (development:
@@ -36,10 +38,16 @@ DEFAULT_BAR = 0.95
 CONTROL_BAR = 0.40
 
 
-def seed_config(preset: str, seed: int, validation_fold: int | None) -> Config:
-    """``get_preset(preset)`` with only ``seed`` changed (and the validation fold, for development)."""
-    cfg = dataclasses.replace(get_preset(preset), seed=seed)
+def seed_config(preset: str, seed: int, validation_fold: int | None, method: str | None = None) -> Config:
+    """``get_preset(preset)`` with only ``seed`` changed (and the validation fold, for development; the
+    method, for a baseline's row)."""
+    cfg = dataclasses.replace(get_preset(preset), seed=seed, method=method or get_preset(preset).method)
     return cfg if validation_fold is None else dataclasses.replace(cfg, validation_fold=validation_fold)
+
+
+def cell_name(preset: str, method: str | None) -> str:
+    """What a result and its run dirs are called: the preset, or ``P+METHOD`` for another row of it."""
+    return preset if method is None or method == get_preset(preset).method else f"{preset}+{method}"
 
 
 def run_root(runs: Path, preset: str, validation_fold: int | None) -> Path:
@@ -51,7 +59,7 @@ def result_path(out: Path, preset: str, validation_fold: int | None) -> Path:
 
 
 def bar(preset: str) -> float:
-    return BAR.get(preset, DEFAULT_BAR)
+    return BAR.get(preset.split("+")[0], DEFAULT_BAR)
 
 
 def seed_record(adapted: dict, control: dict) -> dict:
@@ -75,14 +83,19 @@ def verdict(preset: str, seeds: list[dict]) -> dict:
             "controls_above_bar": controls, "passes": not below and not controls}
 
 
-def evaluate(preset: str, dirs: list[Path], cfg: Config, episodes: int, root: Path) -> dict:
-    """Each seed once on the fold it is scored on, adapted and with no inner step, in one program."""
+def evaluate(name: str, dirs: list[Path], cfg: Config, episodes: int, root: Path) -> dict:
+    """Each seed of cell ``name`` once on the fold it is scored on, adapted and with no inner step, in one
+    program; the bar is the preset's method's (a baseline's row is reported against none)."""
     fold = cfg.heldout_fold if cfg.validation_fold is None else cfg.validation_fold
     adapted, control = evaluate_runs_at_steps(dirs, [None, 0], fold=fold, episodes=episodes, log=lambda *_: None)
     seeds = [seed_record(a, c) for a, c in zip(adapted, control)]
     record = read_train_record(root) or {}
+    preset = name.split("+")[0]
+    baseline = name != preset
     return {
         "preset": preset,
+        "method": cfg.method,
+        "cell": name,
         "config_fingerprint": config_fingerprint(cfg),
         "fold": fold,
         "validation": cfg.validation_fold is not None,
@@ -91,7 +104,7 @@ def evaluate(preset: str, dirs: list[Path], cfg: Config, episodes: int, root: Pa
         "seeds": seeds,
         "summary": aggregate(seeds),
         "control_summary": aggregate([s["control"] | {"episodes": s["episodes"]} for s in seeds]),
-        **verdict(preset, seeds),
+        **({"bar": None, "passes": None} if baseline else verdict(preset, seeds)),
         "train_devices": record.get("devices", []),
         "train_wall_s": round(train_wall(root, record), 1) if record else None,
         "eval_device": device(),
@@ -100,15 +113,16 @@ def evaluate(preset: str, dirs: list[Path], cfg: Config, episodes: int, root: Pa
 
 def summary_table(folder: Path) -> str:
     """A markdown table of every result in ``folder``: each seed's held-out success and control."""
-    rows = ["| preset | fold | bar | seeds: success (control) | mean [seed t-interval] [pooled Wilson] | passes |",
+    rows = ["| cell | fold | bar | seeds: success (control) | mean [seed t-interval] [pooled Wilson] | passes |",
             "|---|---|---|---|---|---|"]
     for path in sorted(folder.glob("*.json")):
         r = json.loads(path.read_text())
+        passes = {True: "yes", False: "no", None: "-"}[r["passes"]]
         per_seed = ", ".join(f"{s['seed']}: {s['success_rate']:.3f} ({s['control']['success_rate']:.3f})"
                              for s in r["seeds"])
         agg = r["summary"]
-        rows.append(f"| {r['preset']} | {r['fold']} | {r['bar']} | {per_seed} | {agg['mean']:.3f} "
-                    f"{agg['seed_ci95']} {agg['pooled_ci95']} | {'yes' if r['passes'] else 'no'} |")
+        rows.append(f"| {r.get('cell', r['preset'])} | {r['fold']} | {r['bar'] or '-'} | {per_seed} | {agg['mean']:.3f} "
+                    f"{agg['seed_ci95']} {agg['pooled_ci95']} | {passes} |")
     return "\n".join(rows) + "\n"
 
 
@@ -123,6 +137,7 @@ def parser() -> argparse.ArgumentParser:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--preset", required=True)
     p.add_argument("--seeds", type=int, nargs="+", default=[100, 101, 102, 103, 104])
+    p.add_argument("--method", default=None, help="another row of the preset's table (a baseline)")
     p.add_argument("--validation-fold", type=int, default=None,
                    help="development: keep this fold out of training and score on it (docs/protocol.md)")
     p.add_argument("--stage", choices=["all", "data", "train", "eval"], default="all")
@@ -137,10 +152,11 @@ def main(argv=None) -> int:
     args = parser().parse_args(argv)
     progress.set_quiet(args.quiet)
     out = args.out or common.RESULTS / "seeds"
-    cfgs = [seed_config(args.preset, s, args.validation_fold) for s in args.seeds]
+    cfgs = [seed_config(args.preset, s, args.validation_fold, args.method) for s in args.seeds]
     cfg = cfgs[0]
     train_folds(cfg)  # a bad --validation-fold fails before anything is recorded
-    root = run_root(args.runs, args.preset, args.validation_fold)
+    name = cell_name(args.preset, args.method)
+    root = run_root(args.runs, name, args.validation_fold)
     dirs = [root / f"seed{s}" for s in args.seeds]
     for d, c in zip(dirs, cfgs):
         diff = run_config_changes(d, c, ignore=())
@@ -152,8 +168,8 @@ def main(argv=None) -> int:
     if args.stage in ("all", "train"):
         train_recorded(cfg, args.seeds, root, quiet=args.quiet)
     if args.stage in ("all", "eval"):
-        result = evaluate(args.preset, dirs, cfg, args.episodes, root)
-        path = result_path(out, args.preset, args.validation_fold)
+        result = evaluate(name, dirs, cfg, args.episodes, root)
+        path = result_path(out, name, args.validation_fold)
         write_result(path, result)
         print((path.parent / "summary.md").read_text())
     return 0

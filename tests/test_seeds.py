@@ -68,3 +68,14 @@ def test_a_run_dir_of_another_config_is_refused(workdir):
     checkpoint.write_config(run, dataclasses.replace(get_preset("tiny"), seed=0, iterations=7))
     with pytest.raises(SystemExit, match="iterations"):
         seeds.main(["--preset", "tiny", "--seeds", "0", "--stage", "train", "--quiet"])
+
+
+@pytest.mark.slow
+def test_a_baseline_row_of_the_preset_is_its_own_cell_without_a_bar(workdir):
+    assert seeds.main(["--preset", "tiny", "--method", "bc-few", "--seeds", "1", "--episodes", "4", "--quiet"]) == 0
+    result = json.loads((workdir / "results" / "seeds" / "tiny+bc-few.json").read_text())
+    assert (result["preset"], result["method"], result["cell"]) == ("tiny", "bc-few", "tiny+bc-few")
+    assert result["bar"] is None and result["passes"] is None  # the bar is the preset's method's
+    run = workdir / "results" / "runs" / "recipes" / "tiny+bc-few" / "seed1"
+    assert checkpoint.read_config(run) == dataclasses.replace(get_preset("tiny"), seed=1, method="bc-few")
+    assert "| tiny+bc-few | 4 | - |" in (workdir / "results" / "seeds" / "summary.md").read_text()
