@@ -137,6 +137,15 @@ def _rot_open(v: jax.Array, angle: jax.Array) -> jax.Array:
     return jnp.stack([c * v[..., 0] + s * v[..., 1], -s * v[..., 0] + c * v[..., 1], v[..., 2]], -1)
 
 
+def held_between_fingers(rel: jax.Array, closure: jax.Array, closing: tuple[float, float], half_y: float,
+                         half_z: float) -> jax.Array:
+    """[n] bool: objects at ``rel`` [n, 3] from the gripper lie between its fingers (within 1.2 cm along x,
+    ``half_y`` and ``half_z`` across) while the finger closure is inside ``closing`` (lo, hi): squeezed on them."""
+    squeezing = (closure > closing[0]) & (closure < closing[1])
+    between = (jnp.abs(rel[:, 0]) < 0.012) & (jnp.abs(rel[:, 1]) < half_y) & (jnp.abs(rel[:, 2]) < half_z)
+    return squeezing & between
+
+
 class GripperScene(TaskFamily):
     """The scene's model with ``n_doors`` doors and ``n_boxes`` boxes, moved per task, and pure
     readouts of its physics state; ``tasks.gripper.GripperFamily`` adds the tasks on it."""
@@ -195,15 +204,9 @@ class GripperScene(TaskFamily):
 
     def box_in_hand(self, data: mjx.Data) -> jax.Array:
         """[n_boxes] bool: the box is between the fingers, which are closed on it."""
-        rel = self.box_pos(data) - self.gripper_pos(data)
-        q = self.closure(data)
-        squeezing = (q > CLOSURE_ON_BOX - BOX_SQUEEZE[0]) & (q < CLOSURE_ON_BOX + BOX_SQUEEZE[1])
-        between = (
-            (jnp.abs(rel[:, 0]) < 0.012)
-            & (jnp.abs(rel[:, 1]) < BOX_HALF + FINGER_HALF)
-            & (jnp.abs(rel[:, 2]) < BOX_HALF)
-        )
-        return squeezing & between
+        closing = (CLOSURE_ON_BOX - BOX_SQUEEZE[0], CLOSURE_ON_BOX + BOX_SQUEEZE[1])
+        return held_between_fingers(self.box_pos(data) - self.gripper_pos(data), self.closure(data), closing,
+                                    BOX_HALF + FINGER_HALF, BOX_HALF)
 
     def box_held(self, data: mjx.Data) -> jax.Array:
         """[n_boxes] bool: in hand and off the table."""
@@ -211,15 +214,9 @@ class GripperScene(TaskFamily):
 
     def handle_in_hand(self, data: mjx.Data, task: GripperTask) -> jax.Array:
         """[n_doors] bool: the handle bar is between the fingers, which are closed on it."""
-        rel = self.handle_pos(data, task) - self.gripper_pos(data)
-        q = self.closure(data)
-        squeezing = (q > CLOSURE_ON_BAR - 0.004) & (q < FINGER_TRAVEL - 0.003)
-        between = (
-            (jnp.abs(rel[:, 0]) < 0.012)
-            & (jnp.abs(rel[:, 1]) < HANDLE_RADIUS + FINGER_HALF)
-            & (jnp.abs(rel[:, 2]) < HANDLE_HALF)
-        )
-        return squeezing & between
+        return held_between_fingers(self.handle_pos(data, task) - self.gripper_pos(data), self.closure(data),
+                                    (CLOSURE_ON_BAR - 0.004, FINGER_TRAVEL - 0.003), HANDLE_RADIUS + FINGER_HALF,
+                                    HANDLE_HALF)
 
     def fingers_open(self, data: mjx.Data) -> jax.Array:
         return self.closure(data) < FINGERS_OPEN
