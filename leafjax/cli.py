@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
+from pathlib import Path
 
 from leafjax.checkpoint import RunDirError
 from leafjax.demos import DemoError
@@ -27,6 +28,13 @@ def require_run_dir(run_dir, what: str = "not a run directory written by train.p
 
     if not config_path(run_dir).exists():
         raise BadInput(f"{run_dir}: no config.json ({what})")
+
+
+def program_name(script: str) -> str:
+    """The name a command's usage line shows: ``leafjax-train`` when started as the installed command,
+    else the script (``train.py``)."""
+    started = Path(sys.argv[0]).name
+    return started if started.startswith("leafjax-") else script
 
 
 DIVERGED = FloatingPointError  # a run stopped on NaN/inf: not bad input, but said in one line too

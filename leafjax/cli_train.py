@@ -6,7 +6,7 @@ from the latest checkpoint when DIR already holds one.
 
 from __future__ import annotations
 
-from leafjax.cli import BadInput, parse_with_preset, run_main
+from leafjax.cli import BadInput, parse_with_preset, program_name, run_main
 
 
 def _args(p):
@@ -19,7 +19,7 @@ def main(argv: list[str]) -> int:
     from leafjax.trainer import train_checked
 
     compile_cache.enable()  # on by default: docs/speed.md
-    args, cfg = parse_with_preset(argv, "train.py", _args)
+    args, cfg = parse_with_preset(argv, program_name("train.py"), _args)
     progress.set_quiet(args.quiet)
     if not args.run_dir:
         raise BadInput("--run-dir DIR is required")
