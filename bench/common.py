@@ -115,7 +115,8 @@ def start_state(learner, mesh=None):
     """``train.py``'s starting state for ``learner.cfg`` as one seed, placed on ``mesh``: with
     ``init_from``, theta (and with ``init_from_loss`` alpha and phi) from that run."""
     from leafjax import sharding
-    from leafjax.trainer import initial_state, stack
+    from leafjax.trainer import initial_state
+    from leafjax.types import stack
 
     return sharding.replicate(stack([initial_state(learner, learner.cfg)]), mesh)
 

@@ -48,12 +48,12 @@ import jax
 import jax.numpy as jnp
 
 from bench.common import RESULTS, CompilePhases, Results, device_name, start_state
-from leafjax import demos, evaluate, sharding
-from leafjax.demos import dataset_name
+from leafjax import dataset, evaluate, sharding
+from leafjax.dataset import dataset_name, dataset_path
 from leafjax.meta import Learner
 from leafjax.methods import get_method
 from leafjax.presets import PRESETS, get_preset
-from leafjax.trainer import dataset_path, fold_in_seeds, jit_train_step, training_set
+from leafjax.trainer import fold_in_seeds, jit_train_step, training_set
 from tasks.registry import make
 
 
@@ -116,7 +116,7 @@ def train_until(cfg, args, clock: Clock, results: Results) -> dict:
           flush=True)
     ready = clock.wall
     train_set = training_set(learner, cfg)
-    success = heldout_success_fn(learner, demos.load_fold(data["path"], cfg.heldout_fold, family), args.episodes)
+    success = heldout_success_fn(learner, dataset.load_fold(data["path"], cfg.heldout_fold, family), args.episodes)
     mesh = sharding.mesh_for(cfg)
     step = jit_train_step(learner, train_set, mesh)
     state = start_state(learner, mesh)

@@ -24,7 +24,7 @@ from experiments.table import read_train_record, train_recorded, train_wall
 from leafjax import progress
 from leafjax.cli import BadInput, parse_with_preset, run_main
 from leafjax.config import to_dict
-from leafjax.presets import run_config_changes
+from leafjax.runs import run_config_changes
 from leafjax.trainer import train_folds
 
 ROOT = RESULTS / "choose"

@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 
 from leafjax.config import Config
+from leafjax.dataset import dataset_path
 from leafjax.evaluate import evaluate_runs, wilson_interval
-from leafjax.trainer import dataset_path, train_seeds
+from leafjax.trainer import train_seeds
 from tasks.registry import make
 
 RESULTS = Path("results")
@@ -31,7 +32,7 @@ def adapted_episodes(run_dir, episodes: int, measure, demos_path=None, fold=None
     import jax.numpy as jnp
 
     from leafjax.checkpoint import read_config
-    from leafjax.demos import load_fold
+    from leafjax.dataset import load_fold
     from leafjax.evaluate import adapted_theta, eval_dataset, learner_for, restore_params
     from leafjax.rollout import rollout
 

@@ -26,7 +26,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from experiments.common import RESULTS, write
-from leafjax.demos import DemoError, demonstrator, noisy_action
+from leafjax.demos import demonstrator, noisy_action
+from leafjax.errors import DemoError
 from tasks.check import rollout_policy
 from tasks.registry import FAMILIES, make
 

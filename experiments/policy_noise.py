@@ -22,8 +22,9 @@ from pathlib import Path
 
 from experiments.common import RESULTS, adapted_episodes, write
 from leafjax.checkpoint import read_config
-from leafjax.cli import BadInput, require_run_dir
+from leafjax.errors import ConfigError
 from leafjax.evaluate import wilson_interval
+from leafjax.runs import require_run_dir
 
 
 def outcome(learner, theta, task, traj, demos):
@@ -57,7 +58,7 @@ def main(argv=None) -> None:
         p.error("--episodes must be >= 1 and every --std > 0 (std 0, the mean action, is always reported)")
     try:
         require_run_dir(args.run_dir)
-    except BadInput as e:
+    except ConfigError as e:
         p.error(str(e))
     cfg = read_config(args.run_dir)
     steps = args.inner_steps if args.inner_steps is not None else [0, cfg.inner_steps]

@@ -24,7 +24,8 @@ from experiments.table import config_fingerprint, read_train_record, train_recor
 from leafjax import progress
 from leafjax.config import Config
 from leafjax.evaluate import evaluate_runs_at_steps
-from leafjax.presets import get_preset, run_config_changes
+from leafjax.presets import get_preset
+from leafjax.runs import run_config_changes
 from leafjax.trainer import train_folds
 
 # The bar each cell's every seed must reach (issue #60; the paper's figure less sampling slack):

@@ -17,7 +17,7 @@ from pathlib import Path
 from experiments.table import TRAIN_RECORD
 from leafjax import checkpoint, plots
 from leafjax.evaluate import learner_for
-from leafjax.trainer import latest_state
+from leafjax.runs import latest_state
 
 
 def ship_run(src: Path, dest: Path) -> int:

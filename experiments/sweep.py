@@ -13,7 +13,7 @@ from pathlib import Path
 from experiments.common import RESULTS, aggregate, device, evaluate_seeds, train_method, with_method, write
 from leafjax import progress
 from leafjax.config import DataConfig
-from leafjax.demos import ensure_dataset
+from leafjax.dataset import ensure_dataset
 from leafjax.presets import PRESETS, get_preset
 from tasks.registry import make
 

@@ -8,23 +8,15 @@ The inner gradient stays in the graph, so the meta-gradient is second order unle
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
-from flax import struct
 
-from leafjax.demos import Demos, moving_frames
-from leafjax.losses import AdaptationLoss
+from leafjax.types import Demos, MetaParams, moving_frames
 
-
-@struct.dataclass
-class MetaParams:
-    """Everything meta-learned: the initialisation, the inner rates and the loss parameters."""
-
-    theta: Any  # policy parameters
-    alpha: Any  # like theta, every leaf with a leading [inner_steps] axis
-    phi: Any  # adaptation-loss parameters ({} for l2)
+if TYPE_CHECKING:
+    from leafjax.losses import AdaptationLoss
 
 
 def init_alpha(theta, inner_steps: int, value: float):

@@ -8,7 +8,7 @@
     report = leafjax.evaluate(proc, fold=4, episodes=200)
 
 Each function is a thin layer over the pieces the commands use (:mod:`leafjax.trainer`,
-:mod:`leafjax.evaluate`, :mod:`leafjax.demos`); docs/api.md walks through it.
+:mod:`leafjax.evaluate`, :mod:`leafjax.dataset`); docs/api.md walks through it.
 """
 
 from __future__ import annotations
@@ -22,28 +22,26 @@ from typing import Any
 import jax
 from flax import struct
 
-from leafjax import demos as demo_io
-from leafjax.adapt import MetaParams
-from leafjax.cli import require_run_dir
+from leafjax.checkpoint import read_config
 from leafjax.config import Config
-from leafjax.demos import Demos, DemoSet
-from leafjax.evaluate import adapted_theta, eval_dataset, evaluate_runs, learner_for, restore_params
+from leafjax.dataset import fail, load_fold
+from leafjax.evaluate import adapted_theta, eval_dataset, evaluate_procedure, learner_for, restore_params
 from leafjax.meta import family_of
+from leafjax.presets import get_preset
+from leafjax.runs import require_run_dir
+from leafjax.trainer import train_checked
+from leafjax.types import Demos, DemoSet, MetaParams
 from tasks.registry import make
 
 
 def preset(name: str, **overrides) -> Config:
     """The named config (``python -m leafjax.presets`` lists them), with ``overrides`` replacing its fields."""
-    from leafjax.presets import get_preset
-
     return dataclasses.replace(get_preset(name), **overrides)
 
 
 def train(cfg: Config, run_dir, quiet: bool = False) -> dict:
     """Meta-trains ``cfg`` into ``run_dir`` as ``train.py`` does (resuming a run of the same config
     there); returns the last iteration's metrics ({} for methods with no meta-training)."""
-    from leafjax.trainer import train_checked
-
     return train_checked(cfg, run_dir, quiet)
 
 
@@ -102,8 +100,6 @@ class Procedure:
 def load(run_dir) -> Procedure:
     """The procedure of ``run_dir`` (written by train.py, or a shipped checkpoints/ dir): its config and
     its newest intact checkpoint's parameters."""
-    from leafjax.checkpoint import read_config
-
     require_run_dir(run_dir)
     cfg = read_config(run_dir)
     params, (iteration,) = restore_params(learner_for(cfg), [run_dir], [cfg], log=lambda _: None)
@@ -134,14 +130,14 @@ def dataset_family(path) -> str:
     try:
         return json.loads(file.read_text())["family"]
     except FileNotFoundError:
-        demo_io.fail(file, "metadata.json", "file not found")
+        fail(file, "metadata.json", "file not found")
     except (json.JSONDecodeError, KeyError, TypeError) as e:
-        demo_io.fail(file, "family", f"unreadable ({type(e).__name__}: {e})")
+        fail(file, "family", f"unreadable ({type(e).__name__}: {e})")
 
 
 def load_demos(path, fold: int) -> DemoFold:
     """Loads and validates fold ``fold`` of the dataset folder ``path`` (docs/demos.md gives the format)."""
-    return DemoFold(path=Path(path), fold=fold, tasks=demo_io.load_fold(Path(path), fold, make(dataset_family(path))))
+    return DemoFold(path=Path(path), fold=fold, tasks=load_fold(Path(path), fold, make(dataset_family(path))))
 
 
 def evaluate(proc: Procedure, fold: int | None = None, episodes: int = 200, demos=None, inner_steps: int | None = None,
@@ -149,4 +145,4 @@ def evaluate(proc: Procedure, fold: int | None = None, episodes: int = 200, demo
     """The dict ``eval.py`` prints for ``proc``'s run: adapts on each task's demos of ``fold`` (None: the
     run's held-out fold) of the run's dataset, or of the folder ``demos``, and rolls out ``episodes``
     episodes with the mean action."""
-    return evaluate_runs([proc.run_dir], fold, demos, episodes, inner_steps, seed, log=lambda _: None)[0]
+    return evaluate_procedure(proc, fold, episodes, demos, inner_steps, seed)

@@ -17,13 +17,9 @@ import jax
 import orbax.checkpoint as ocp
 
 from leafjax.config import Config, from_dict, to_json
+from leafjax.errors import RunDirError
 
 INTEGRITY = "integrity.json"
-
-
-class RunDirError(ValueError):
-    """A run directory that does not fit the command: unreadable config.json, or checkpoints whose
-    arrays do not match the config (another family or network size)."""
 
 
 def config_path(run_dir) -> Path:

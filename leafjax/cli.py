@@ -9,8 +9,11 @@ import argparse
 import sys
 from collections.abc import Callable
 
-from leafjax.checkpoint import RunDirError
-from leafjax.demos import DemoError
+import tyro
+
+from leafjax.config import Config
+from leafjax.errors import ConfigError, DemoError, RunDirError
+from leafjax.presets import DEFAULT_PRESET, catalogue, get_preset
 from tasks.registry import UnknownName
 
 
@@ -18,15 +21,7 @@ class BadInput(ValueError):
     """A user error reported as one line and exit status 2."""
 
 
-BAD_INPUT = (BadInput, DemoError, UnknownName, FileNotFoundError, RunDirError)
-
-
-def require_run_dir(run_dir, what: str = "not a run directory written by train.py") -> None:
-    """Bad input unless ``run_dir`` holds a run's config.json (before anything reads from it)."""
-    from leafjax.checkpoint import config_path
-
-    if not config_path(run_dir).exists():
-        raise BadInput(f"{run_dir}: no config.json ({what})")
+BAD_INPUT = (BadInput, ConfigError, DemoError, UnknownName, FileNotFoundError, RunDirError)
 
 
 DIVERGED = FloatingPointError  # a run stopped on NaN/inf: not bad input, but said in one line too
@@ -47,11 +42,6 @@ def parse_with_preset(argv: list[str], prog: str, extra: Callable[[argparse.Argu
 
     Returns (the parsed extra arguments, the Config).
     """
-    import tyro
-
-    from leafjax.config import Config
-    from leafjax.presets import DEFAULT_PRESET, catalogue, get_preset
-
     pre = argparse.ArgumentParser(prog=prog, add_help=False)
     pre.add_argument("--preset", default=DEFAULT_PRESET, help=f"a named config (default {DEFAULT_PRESET})")
     extra(pre)

@@ -14,9 +14,24 @@ import os
 import sys
 
 
-def parser() -> argparse.ArgumentParser:
-    from leafjax.presets import catalogue
+def prefer_offscreen_gl(argv: list[str]) -> None:
+    """MuJoCo picks its OpenGL backend when first imported: a video needs an offscreen one, and
+    Mesa's EGL runs on a CPU machine.  Must run before anything imports mujoco."""
+    if any(a == "--video" or a.startswith("--video=") for a in argv):
+        os.environ.setdefault("MUJOCO_GL", "egl")
 
+
+# Here, before the imports below (which import mujoco): eval.py and the leafjax-eval command both import
+# this module first, so the command's own arguments choose the backend.
+prefer_offscreen_gl(sys.argv[1:])
+
+from leafjax import compile_cache, progress, video  # noqa: E402
+from leafjax.cli import run_main  # noqa: E402
+from leafjax.evaluate import evaluate_runs_at_steps  # noqa: E402
+from leafjax.presets import catalogue  # noqa: E402
+
+
+def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="eval.py", description=__doc__, epilog=catalogue(),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run_dir", help="a run directory written by train.py")
@@ -37,15 +52,10 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str]) -> int:
-    from leafjax import compile_cache, progress
-    from leafjax.evaluate import evaluate_runs_at_steps
-
     compile_cache.enable()  # on by default: docs/speed.md
     args = parser().parse_args(argv)
     progress.set_quiet(args.quiet)
     if args.video:
-        from leafjax import video
-
         video.check_path(args.video)
         try:
             video.check_offscreen_gl()  # before the evaluation, not after it
@@ -63,17 +73,7 @@ def main(argv: list[str]) -> int:
     return 0
 
 
-def prefer_offscreen_gl(argv: list[str]) -> None:
-    """MuJoCo picks its OpenGL backend when first imported: a video needs an offscreen one, and
-    Mesa's EGL runs on a CPU machine.  Must run before anything imports mujoco."""
-    if any(a == "--video" or a.startswith("--video=") for a in argv):
-        os.environ.setdefault("MUJOCO_GL", "egl")
-
-
 def entry() -> None:
-    """The command: :func:`main` on ``sys.argv`` under the exit-status contract, MuJoCo's OpenGL backend
-    chosen first."""
-    prefer_offscreen_gl(sys.argv[1:])
-    from leafjax.cli import run_main
-
+    """The command: :func:`main` on ``sys.argv`` under the exit-status contract (MuJoCo's OpenGL backend
+    was chosen from the same arguments when this module was imported)."""
     run_main(main)

@@ -6,7 +6,9 @@ from the latest checkpoint when DIR already holds one.
 
 from __future__ import annotations
 
+from leafjax import compile_cache, progress
 from leafjax.cli import BadInput, parse_with_preset, run_main
+from leafjax.trainer import train_checked
 
 
 def _args(p):
@@ -15,9 +17,6 @@ def _args(p):
 
 
 def main(argv: list[str]) -> int:
-    from leafjax import compile_cache, progress
-    from leafjax.trainer import train_checked
-
     compile_cache.enable()  # on by default: docs/speed.md
     args, cfg = parse_with_preset(argv, "train.py", _args)
     progress.set_quiet(args.quiet)

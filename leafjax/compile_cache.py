@@ -15,6 +15,7 @@ seconds.  Deleting the folder is always safe.  See docs/speed.md.
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -55,7 +56,5 @@ def enable(environ: Mapping[str, str] = os.environ) -> str | None:
 
 def started_as_module(package: str, argv: list[str] | None = None) -> bool:
     """Whether this interpreter was started as ``python -m <package>.<module>`` (``sys.orig_argv``)."""
-    import sys
-
     argv = sys.orig_argv if argv is None else argv
     return any(a == "-m" and b.startswith(f"{package}.") for a, b in zip(argv, argv[1:]))

@@ -26,12 +26,16 @@ import zipfile
 from collections.abc import Callable
 from pathlib import Path
 
-import jax
 import numpy as np
 
 from leafjax import progress
-from leafjax.demos import N_FOLDS, Demos, DemoSet, check_array, dataset_metadata, fail, load_folds, sizes, write
+from leafjax.dataset import N_FOLDS, check_array, dataset_metadata, fail, load_folds, write
+from leafjax.episodes import RawEpisode, Spec
+from leafjax.errors import ConfigError
+from leafjax.interop import SOURCES, build_mapping, export_minari, parse_task_fields, read_hdf5, read_mapping_toml
+from leafjax.types import Demos, DemoSet
 from tasks.base import TaskFamily
+from tasks.registry import FAMILIES, family_arg, make
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,39 +53,6 @@ class Episode:
     @property
     def task_key(self) -> tuple:
         return tuple((k, v.tobytes()) for k, v in sorted(self.task.items()))
-
-
-@dataclasses.dataclass(frozen=True)
-class RawEpisode:
-    """One episode as a source holds it, before validation: the arrays of an episode file.
-
-    ``arrays`` has the keys of an episode ``.npz`` (``obs`` [t, obs], ``actions`` [t, act], optionally
-    ``mask`` [t] and ``success`` [], and ``task.<field>``); ``names`` maps each key to the source's own
-    name of that field (an HDF5 path, say), which the errors say instead.
-    """
-
-    where: str
-    name: str
-    arrays: dict[str, np.ndarray]
-    names: dict[str, str] = dataclasses.field(default_factory=dict)
-
-
-@dataclasses.dataclass(frozen=True)
-class Spec:
-    """What an episode file of a family must hold (computed once: a family's sizes are traced)."""
-
-    family: str
-    horizon: int
-    obs_size: int
-    action_size: int
-    task: dict[str, np.ndarray]  # each Task field as an example array (its shape and dtype)
-    task_type: type
-
-    @classmethod
-    def of(cls, family: TaskFamily) -> Spec:
-        task = family.sample_task(jax.random.PRNGKey(0))
-        return cls(family.name, *sizes(family),
-                   {f.name: np.asarray(getattr(task, f.name)) for f in dataclasses.fields(task)}, type(task))
 
 
 def _load_npz(file: Path) -> dict[str, np.ndarray]:
@@ -201,8 +172,6 @@ def convert(src: Path, out: Path, family: TaskFamily, flaw: str = "unknown", sou
 
 def mapping_settings(args) -> dict:
     """The mapping's settings from ``--mapping FILE.toml``, then the flags (which win)."""
-    from leafjax.interop import parse_task_fields, read_mapping_toml
-
     settings = read_mapping_toml(args.mapping) if args.mapping else {}
     if args.obs_keys:
         settings = {k: v for k, v in settings.items() if k != "obs"}
@@ -226,9 +195,6 @@ def dataset_family(path: Path) -> str:
 
 
 def parser() -> argparse.ArgumentParser:
-    from leafjax.interop import SOURCES
-    from tasks.registry import FAMILIES, family_arg
-
     p = argparse.ArgumentParser(prog="python -m leafjax.convert", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("src", type=Path, help="the episodes: a folder of .npz files (--from npz), a Minari dataset "
@@ -257,17 +223,13 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str]) -> int:
-    from leafjax.cli import BadInput
-    from leafjax.interop import build_mapping, export_minari, read_hdf5
-    from tasks.registry import make
-
     args = parser().parse_args(argv)
     if args.to:
         summary = export_minari(args.src, args.out, make(args.family or dataset_family(args.src)), args.dataset_id)
         print(json.dumps(summary))
         return 0
     if not args.family:
-        raise BadInput("--family NAME is required (the family the demos are of)")
+        raise ConfigError("--family NAME is required (the family the demos are of)")
     family = make(args.family)
     settings = mapping_settings(args)
     read = None
@@ -275,7 +237,7 @@ def main(argv: list[str]) -> int:
         mapping = build_mapping(args.fmt, Spec.of(family), settings)
         read = lambda src, spec: read_hdf5(args.fmt, src, spec, mapping)
     elif any(settings.get(k) for k in ("obs_keys", "obs", "actions", "mask", "success", "task")):
-        raise BadInput("the field mapping (--mapping, --obs-keys, --*-field) is for --from minari or robomimic")
+        raise ConfigError("the field mapping (--mapping, --obs-keys, --*-field) is for --from minari or robomimic")
     meta = convert(args.src, args.out, family, args.flaw, args.source, args.quiet, read)
     print(json.dumps({"dataset": str(args.out), **{k: meta[k] for k in ("family", "flaw", "n_tasks", "n_demos")}}))
     return 0

@@ -16,10 +16,14 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from leafjax import progress
-from leafjax.demos import Demos, DemoSet
+from leafjax import checkpoint, progress
+from leafjax.dataset import N_FOLDS, dataset_path, load_fold, read_metadata
+from leafjax.demos import bias_as_trained
+from leafjax.errors import ConfigError
 from leafjax.meta import Learner, family_of
 from leafjax.rollout import rollout
+from leafjax.runs import changed_fields, latest_state, require_run_dir
+from leafjax.types import Demos, DemoSet, stack
 
 EVAL_CHUNK = 50  # episodes per jitted call (one compile for all; the progress bar moves per chunk)
 # Config fields that only shape meta-training, not the adapted policy evaluated from a checkpoint: runs
@@ -84,8 +88,6 @@ def episode_fn(learner: Learner, n_tasks: int, episodes: int, counts: tuple[int,
     episodes can be run in chunks under a progress bar.  The counts' policies roll out from the
     same start state, batched in one program (one compile of the physics for all counts).
     """
-    from leafjax.trainer import stack
-
     fam = learner.family
 
     def one(params, demo_set, i, key_roll, key_init):
@@ -133,8 +135,6 @@ def learner_for(cfg) -> Learner:
 def restore_params(learner: Learner, run_dirs, cfgs, log=print):
     """The runs' meta-parameters, stacked on a leading seed axis (None for bc-few: it has none), and
     the iteration of the checkpoint each came from."""
-    from leafjax.trainer import latest_state, stack
-
     if learner.method.kind == "bc-few":
         return None, [None] * len(run_dirs)
     states, used = [], []
@@ -149,8 +149,6 @@ def restore_params(learner: Learner, run_dirs, cfgs, log=print):
 def eval_dataset(cfg, family, demos_path=None) -> Path:
     """The dataset an evaluation adapts on: ``demos_path`` when given (eval.py --demos), else the run's
     own (its ``cfg.demos``, else the one its ``cfg.data`` names)."""
-    from leafjax.trainer import dataset_path
-
     return Path(demos_path) if demos_path else dataset_path(cfg, family)
 
 
@@ -165,39 +163,34 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
                            log=print) -> list[list[dict]]:
     """:func:`evaluate_runs` for each inner-step count in ``steps`` (None: the runs' own), in one
     program: the policies adapted with each count start from the same states.  ``[count][run]``."""
-    from leafjax import checkpoint, demos
-    from leafjax.cli import BadInput, require_run_dir
-    from leafjax.demos import N_FOLDS
-    from leafjax.presets import changed_fields
-
     for d in run_dirs:
         require_run_dir(d)
     cfgs = [checkpoint.read_config(d) for d in run_dirs]
     cfg = cfgs[0]
     if any(not set(changed_fields(cfg, c)) <= TRAINING_ONLY for c in cfgs):
-        raise BadInput(f"runs evaluated together must differ only in {' and '.join(sorted(TRAINING_ONLY))}")
+        raise ConfigError(f"runs evaluated together must differ only in {' and '.join(sorted(TRAINING_ONLY))}")
     fold = cfg.heldout_fold if fold is None else fold
     if not 0 <= fold < N_FOLDS:
-        raise BadInput(f"--fold {fold}: folds are 0..{N_FOLDS - 1}")
+        raise ConfigError(f"--fold {fold}: folds are 0..{N_FOLDS - 1}")
     if episodes < 1:
-        raise BadInput(f"--episodes {episodes}: must be at least 1")
+        raise ConfigError(f"--episodes {episodes}: must be at least 1")
     family = family_of(cfg)
     learner = learner_for(cfg)
     counts = tuple(cfg.inner_steps if k is None else k for k in steps)
     if not counts:
-        raise BadInput("--inner-steps: give at least one count")
+        raise ConfigError("--inner-steps: give at least one count")
     for k in counts:
         if not 0 <= k <= cfg.inner_steps and learner.method.meta_learned:
-            raise BadInput(f"--inner-steps {k}: the run meta-learned rates for 0..{cfg.inner_steps} steps")
+            raise ConfigError(f"--inner-steps {k}: the run meta-learned rates for 0..{cfg.inner_steps} steps")
 
     params, used = restore_params(learner, run_dirs, cfgs, log)
     path = eval_dataset(cfg, family, demos_path)
-    meta = demos.read_metadata(path, family)
-    as_trained = None if cfg.demos else demos.bias_as_trained(cfg.data, meta, family.goal_dim)  # given: unknown
+    meta = read_metadata(path, family)
+    as_trained = None if cfg.demos else bias_as_trained(cfg.data, meta, family.goal_dim)  # given: unknown
     if as_trained is False:
         log(f"note: {path}'s biased demos aim with another offset than the run's training data (another "
             "experiment's demonstrator; fresh_tasks --keep-bias records new tasks with the run's)")
-    demo_set = demos.load_fold(path, fold, family)
+    demo_set = load_fold(path, fold, family)
     fn = _seeds_fn(learner, demo_set.n_tasks, episodes, counts, params is not None)
     seed_keys = jnp.stack([jax.random.PRNGKey(c.seed) for c in cfgs])
     key = jax.random.PRNGKey(seed)
@@ -230,15 +223,20 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
     ]
 
 
+def evaluate_procedure(proc, fold: int | None = None, episodes: int = 200, demos=None, inner_steps: int | None = None,
+                       seed: int = 0) -> dict:
+    """:func:`leafjax.api.evaluate`: the dict ``eval.py`` prints for the run of ``proc`` (a
+    :class:`leafjax.api.Procedure`)."""
+    return evaluate_runs([proc.run_dir], fold, demos, episodes, inner_steps, seed, log=lambda _: None)[0]
+
+
 class _CallableModule(types.ModuleType):
     """``leafjax.evaluate(proc, ...)`` is the API's evaluate (DESIGN §8), and ``leafjax.evaluate`` is also
     this module: importing a submodule binds it as its package's attribute, over any function of the
-    same name.  So the module itself is callable, forwarding to :func:`leafjax.api.evaluate`."""
+    same name.  So the module itself is callable, as :func:`leafjax.api.evaluate` is."""
 
     def __call__(self, proc, *args, **kwargs) -> dict:
-        from leafjax.api import evaluate
-
-        return evaluate(proc, *args, **kwargs)
+        return evaluate_procedure(proc, *args, **kwargs)
 
 
 sys.modules[__name__].__class__ = _CallableModule

@@ -33,9 +33,22 @@ from pathlib import Path
 
 import numpy as np
 
-from leafjax.convert import RawEpisode, Spec
-from leafjax.demos import DemoError, fail, load_folds, read_metadata
+from leafjax.dataset import fail, load_folds, read_metadata
+from leafjax.episodes import RawEpisode, Spec
+from leafjax.errors import DemoError
 from tasks.base import TaskFamily
+
+try:  # optional (the interop extra): --from minari and --from robomimic read HDF5 files
+    import h5py
+except ImportError:
+    h5py = None
+try:  # optional (the interop extra): --to minari
+    import gymnasium
+    import minari
+    from minari.data_collector import EpisodeBuffer
+    from minari.dataset.minari_storage import MinariStorage
+except ImportError:
+    minari = None
 
 SOURCES = ("npz", "minari", "robomimic")
 OBS_GROUP = {"minari": "observations", "robomimic": "obs"}  # where ``--obs-keys`` are looked up
@@ -114,8 +127,8 @@ def build_mapping(source: str, spec: Spec, settings: dict) -> Mapping:
 
 
 def _open_hdf5(file: Path):
-    import h5py
-
+    if h5py is None:
+        raise ModuleNotFoundError("No module named 'h5py'", name="h5py")
     try:
         return h5py.File(file, "r")
     except (OSError, ValueError) as e:
@@ -124,8 +137,6 @@ def _open_hdf5(file: Path):
 
 def _get(group, path: str, where: str):
     """The array at ``path`` in ``group`` (``@name``: the group's attribute); None when absent."""
-    import h5py
-
     if path.startswith("@"):
         value = group.attrs.get(path[1:])
         return None if value is None else np.asarray(value)
@@ -252,8 +263,6 @@ def episode_buffers(dataset: Path, family: TaskFamily) -> list:
     in a leafjax dataset, so the demo's last observation stands in for it and the episode is marked
     truncated there. Rewards are not recorded (zeros). ``infos/task/<field>`` holds the task's parameters
     and ``infos/success`` the demo's success at its last step."""
-    from minari.data_collector import EpisodeBuffer
-
     demo_set = load_folds(dataset, range(5), family)
     order = np.argsort(np.asarray(demo_set.task_id))
     fields = [f.name for f in dataclasses.fields(demo_set.task)]
@@ -281,12 +290,8 @@ def episode_buffers(dataset: Path, family: TaskFamily) -> list:
 def export_minari(dataset: Path, out: Path, family: TaskFamily, dataset_id: str | None = None) -> dict:
     """Writes the leafjax dataset folder ``dataset`` as the Minari dataset folder ``out`` (written to a
     temporary folder and renamed into place); returns a summary."""
-    try:
-        import gymnasium
-        import minari
-        from minari.dataset.minari_storage import MinariStorage
-    except ImportError:
-        raise DemoError("--to minari needs the minari package: pip install -e '.[interop]'") from None
+    if minari is None:
+        raise DemoError("--to minari needs the minari package: pip install -e '.[interop]'")
     dataset, out = Path(dataset), Path(out)
     if out.exists():
         fail(out, "OUT_DIR", "already exists; give a new folder")

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from tensorboardX import SummaryWriter
+
 TAGS = {  # metrics.csv column -> TensorBoard tag
     "train_success": "success/post_adaptation",
     "pre_success": "success/pre_adaptation",
@@ -39,8 +41,6 @@ class TensorBoardLog:
     """Scalars of one run, one event file per process; a resumed run first drops later steps."""
 
     def __init__(self, run_dir, resume_step: int = 0):
-        from tensorboardX import SummaryWriter
-
         # purge_step: TensorBoard hides the events a crashed earlier process logged past the resume point
         self.writer = SummaryWriter(str(Path(run_dir)), purge_step=resume_step + 1 if resume_step else None,
                                     flush_secs=30)
@@ -61,6 +61,7 @@ class TensorBoardLog:
 def read_scalars(run_dir) -> dict[str, list[tuple[int, float]]]:
     """Every scalar tag in ``run_dir``'s event files -> [(step, value)], read with TensorBoard's own
     event reader (what ``tensorboard --logdir`` loads)."""
+    # heavy (~0.4 s), and only for reading a run back (the tests): not paid by every training run
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     acc = EventAccumulator(str(run_dir), size_guidance={"scalars": 0})

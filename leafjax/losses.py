@@ -14,7 +14,7 @@ import flax.linen as nn
 import jax
 import jax.numpy as jnp
 
-from leafjax.demos import Demos
+from leafjax.types import Demos
 
 
 class AdaptationLoss(NamedTuple):

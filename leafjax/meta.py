@@ -8,45 +8,21 @@ seeds at once.
 
 from __future__ import annotations
 
-from typing import Any
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
-from flax import struct
 
 from leafjax import health, networks, ppo
-from leafjax.adapt import MetaParams, init_alpha, make_adapt
-from leafjax.cli import BadInput
+from leafjax.adapt import init_alpha, make_adapt
 from leafjax.config import Config
-from leafjax.demos import Demos, DemoSet
+from leafjax.errors import ConfigError
 from leafjax.losses import LOSSES, l2_value
 from leafjax.methods import Method, get_method
-from leafjax.rollout import Trajectory, rollout_groups
+from leafjax.rollout import rollout_groups
+from leafjax.types import Demos, DemoSet, MetaBatch, MetaParams, TrainState, Trajectory
 from tasks.base import TaskFamily
 from tasks.registry import check_name, make
-
-
-@struct.dataclass
-class TrainState:
-    params: MetaParams
-    opt_state: Any
-    key: jax.Array  # the run's key; iteration i uses fold_in(key, i)
-    step: jax.Array  # [] int32, meta-iterations done
-
-
-@struct.dataclass
-class MetaBatch:
-    """What one rollout batch leaves for the meta-updates; leading axis B tasks."""
-
-    demos: Demos  # [B, K, T, ...]
-    obs: jax.Array  # [B, T, E, obs]
-    actions: jax.Array  # [B, T, E, act]
-    logp_old: jax.Array  # [B, T, E]
-    advantages: jax.Array  # [B, T, E]
-    perfect: Demos  # [B, T, ...] held-out perfect demos (meta-imitation's outer objective)
-
 
 POLICIES = ("mlp", "slots")
 
@@ -57,7 +33,7 @@ def policy_layout(cfg: Config, family: TaskFamily):
     if cfg.policy == "mlp":
         return None
     if family.slot_layout is None:
-        raise BadInput(f"--policy slots: the {family.name} family's observation lists no target slots; use --policy mlp")
+        raise ConfigError(f"--policy slots: the {family.name} family's observation lists no target slots; use --policy mlp")
     return family.slot_layout
 
 
@@ -79,7 +55,7 @@ def loss_name(method: Method, cfg: Config) -> str:
     if (loss, cfg.critic_base) in BASED_LOSSES:
         return BASED_LOSSES[loss, cfg.critic_base]
     if cfg.critic_base != "l2":
-        raise BadInput(f"--critic-base {cfg.critic_base}: only leaf-critic and leaf-metric have a base to choose "
+        raise ConfigError(f"--critic-base {cfg.critic_base}: only leaf-critic and leaf-metric have a base to choose "
                        f"(method {method.name})")
     return loss
 
@@ -90,9 +66,9 @@ def family_of(cfg: Config) -> TaskFamily:
     if cfg.door_progress_cap == 1.0:
         return family
     if not getattr(family, "n_doors", 0):
-        raise BadInput(f"--door-progress-cap {cfg.door_progress_cap}: the {cfg.data.family} family has no doors")
+        raise ConfigError(f"--door-progress-cap {cfg.door_progress_cap}: the {cfg.data.family} family has no doors")
     if not cfg.door_progress_cap > 0:
-        raise BadInput(f"--door-progress-cap {cfg.door_progress_cap}: must be > 0")
+        raise ConfigError(f"--door-progress-cap {cfg.door_progress_cap}: must be > 0")
     return make(cfg.data.family, door_progress_cap=cfg.door_progress_cap)
 
 
@@ -311,9 +287,9 @@ def meta_lr_schedule(cfg: Config):
     last of the run's ``iterations * n_meta`` updates (a schedule adds its step count to the
     optimiser state, so a constant rate stays a float and older checkpoints keep their layout)."""
     if not 0.0 <= cfg.meta_lr_final <= 1.0:
-        raise BadInput(f"--meta-lr-final {cfg.meta_lr_final}: must be in [0, 1] (a fraction of --meta-lr)")
+        raise ConfigError(f"--meta-lr-final {cfg.meta_lr_final}: must be in [0, 1] (a fraction of --meta-lr)")
     if not 0.0 < cfg.meta_lr_drop <= 1.0:
-        raise BadInput(f"--meta-lr-drop {cfg.meta_lr_drop}: must be in (0, 1] (a fraction of the rate)")
+        raise ConfigError(f"--meta-lr-drop {cfg.meta_lr_drop}: must be in (0, 1] (a fraction of the rate)")
     if cfg.meta_lr_final == 1.0:
         return cfg.meta_lr
     return optax.cosine_decay_schedule(cfg.meta_lr, cfg.iterations * cfg.n_meta, alpha=cfg.meta_lr_final)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from tasks.registry import check_name
+
 
 @dataclass(frozen=True)
 class Method:
@@ -35,7 +37,5 @@ METHODS: dict[str, Method] = {
 
 
 def get_method(name: str) -> Method:
-    from tasks.registry import check_name
-
     check_name("method", name, METHODS)
     return METHODS[name]

@@ -24,6 +24,7 @@ CURVES = (("train_success", "after adaptation (sampled actions)"), ("pre_success
 
 
 def _pyplot():
+    # matplotlib and pyplot are heavy (~0.8 s) and a run draws only at its end: imported then, Agg first
     import matplotlib
 
     matplotlib.use("Agg")  # files only, no screen needed

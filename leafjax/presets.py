@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import sys
 
 from leafjax.config import Config, DataConfig
+from leafjax.demos import FLAWS
+from leafjax.methods import METHODS
+from tasks.registry import FAMILIES, check_name
 
 # CPU-friendly PPO settings for the 2D families: fewer envs and meta-updates per rollout batch than
 # the authors' 40 / 100 (measured to learn point_nav in minutes on 2 cores; see README).
@@ -106,8 +110,6 @@ DEFAULT_PRESET = "point_nav-biased"
 
 def get_preset(name: str, iterations: int | None = None) -> Config:
     """The named config; ``iterations`` (when given) shortens it, for smoke tests."""
-    from tasks.registry import check_name
-
     check_name("preset", name, PRESETS)
     cfg = PRESETS[name][0]
     return cfg if iterations is None else dataclasses.replace(cfg, iterations=iterations)
@@ -124,10 +126,6 @@ def table() -> str:
 def catalogue() -> str:
     """Every name a command takes, one line each: presets (with the paper row each reproduces),
     methods, task families and flaws.  ``train.py --help`` and ``eval.py --help`` end with it."""
-    from leafjax.demos import FLAWS
-    from leafjax.methods import METHODS
-    from tasks.registry import FAMILIES
-
     def block(title: str, items: dict[str, str]) -> str:
         width = max(map(len, items))
         return f"{title}:\n" + "\n".join(f"  {name.ljust(width)}  {what}" for name, what in items.items())
@@ -140,34 +138,16 @@ def catalogue() -> str:
     ])
 
 
-def changed_fields(a: Config, b: Config) -> list[str]:
-    """Names of the fields where two configs differ (``data.*`` for the dataset's)."""
-    out = [f.name for f in dataclasses.fields(Config) if f.name != "data" and getattr(a, f.name) != getattr(b, f.name)]
-    out += [f"data.{f.name}" for f in dataclasses.fields(DataConfig) if getattr(a.data, f.name) != getattr(b.data, f.name)]
-    return out
-
-
-def run_config_changes(run_dir, cfg: Config, ignore=("iterations",)) -> list[str]:
-    """The fields (``ignore`` aside) in which the run in ``run_dir`` was configured otherwise than ``cfg``;
-    none where the folder holds no run yet.  A run dir is resumed only under its own config."""
-    from leafjax import checkpoint
-
-    if not checkpoint.config_path(run_dir).exists():
-        return []
-    return [f for f in changed_fields(checkpoint.read_config(run_dir), cfg) if f not in ignore]
-
-
 def main(argv: list[str]) -> int:
-    """``python -m leafjax.presets``: prints the catalogue."""
-    from leafjax.cli import BadInput
-
+    """``python -m leafjax.presets``: prints the catalogue; arguments are bad input (exit status 2 and
+    one line on stderr, as :func:`leafjax.cli.run_main` reports it: this module is below the CLI's)."""
     if argv:
-        raise BadInput(f"python -m leafjax.presets takes no arguments (got {' '.join(argv)})")
+        why = f"python -m leafjax.presets takes no arguments (got {' '.join(argv)})"
+        print(f"error: {' '.join(why.split())}", file=sys.stderr)
+        return 2
     print(catalogue())
     return 0
 
 
 if __name__ == "__main__":
-    from leafjax.cli import run_main
-
-    run_main(main)
+    sys.exit(main(sys.argv[1:]))

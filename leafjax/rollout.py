@@ -3,26 +3,18 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-from flax import struct
 
 from leafjax.networks import gaussian_log_prob
 from leafjax.networks import log_std as policy_log_std
-from tasks.base import TaskFamily
+from leafjax.types import Trajectory
 
-
-@struct.dataclass
-class Trajectory:
-    """Time-major episodes of one task: ``[T, E, ...]``."""
-
-    obs: jax.Array  # [T, E, obs] observation before each action
-    actions: jax.Array  # [T, E, act] sampled (unclipped) actions
-    logp: jax.Array  # [T, E] log-prob of the actions when sampled
-    rewards: jax.Array  # [T, E]
-    success: jax.Array  # [E] task achieved at the end of the episode
+if TYPE_CHECKING:
+    from tasks.base import TaskFamily
 
 
 def rollout(

@@ -15,7 +15,7 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
-from leafjax.checkpoint import RunDirError
+from leafjax.errors import RunDirError
 
 LOCK_FILE = "train.lock"
 

@@ -19,6 +19,8 @@ import jax
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
+from leafjax.errors import ConfigError
+
 TASKS = "tasks"
 
 
@@ -29,10 +31,8 @@ def task_mesh(devices: Sequence[jax.Device] | None = None) -> Mesh:
 
 def check_divisible(tasks_per_batch: int, n_devices: int) -> None:
     """A bad-input error (exit 2 from the CLIs) unless the task batch splits evenly."""
-    from leafjax.cli import BadInput
-
     if tasks_per_batch % n_devices:
-        raise BadInput(
+        raise ConfigError(
             f"tasks_per_batch={tasks_per_batch} cannot be split over {n_devices} devices: choose a multiple of "
             f"{n_devices}, or train on one device with --no-shard-tasks"
         )

@@ -15,36 +15,32 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from leafjax import checkpoint, demos, health, plots, progress, runlock, sharding
-from leafjax.adapt import MetaParams
-from leafjax.cli import BadInput, require_run_dir
+from leafjax import checkpoint, health, plots, progress, runlock, sharding
 from leafjax.config import Config
-from leafjax.demos import N_FOLDS, DemoError
+from leafjax.dataset import N_FOLDS, dataset_path, has_perfect_demos, load_folds
+from leafjax.errors import ConfigError, DemoError
 from leafjax.logs import TensorBoardLog
 from leafjax.meta import Learner, family_of, loss_name, select_region
 from leafjax.methods import get_method
+from leafjax.runs import require_run_dir, run_config_changes, run_params
+from leafjax.types import DemoSet, stack, unstack
 
 
 def train_folds(cfg: Config) -> list[int]:
     """The folds a run meta-trains on: all but the held-out one and the validation one, if any."""
     if cfg.validation_fold is not None and (cfg.validation_fold == cfg.heldout_fold
                                             or not 0 <= cfg.validation_fold < N_FOLDS):
-        raise BadInput(f"--validation-fold {cfg.validation_fold}: must be a fold 0..{N_FOLDS - 1} "
+        raise ConfigError(f"--validation-fold {cfg.validation_fold}: must be a fold 0..{N_FOLDS - 1} "
                        f"other than the held-out {cfg.heldout_fold}")
     return [k for k in range(N_FOLDS) if k not in (cfg.heldout_fold, cfg.validation_fold)]
 
 
-def dataset_path(cfg: Config, family) -> Path:
-    """The run's dataset: ``cfg.demos`` when given, else the one ``cfg.data`` names (generated on first use)."""
-    return Path(cfg.demos) if cfg.demos else demos.ensure_dataset(family, cfg.data, cfg.data_dir)
-
-
-def training_set(learner: Learner, cfg: Config) -> demos.DemoSet:
+def training_set(learner: Learner, cfg: Config) -> DemoSet:
     """The training folds' tasks the method meta-trains on, checked for what it needs."""
     family = learner.family
     path = dataset_path(cfg, family)
-    train_set = select_region(demos.load_folds(path, train_folds(cfg), family), learner.method.region)
-    if learner.method.kind == "meta-imitation" and not demos.has_perfect_demos(train_set):
+    train_set = select_region(load_folds(path, train_folds(cfg), family), learner.method.region)
+    if learner.method.kind == "meta-imitation" and not has_perfect_demos(train_set):
         raise DemoError(f"{path}: field 'perfect.obs': meta-imitation needs perfect demos")
     return train_set
 
@@ -80,29 +76,6 @@ class MetricsLog:
         tmp.replace(self.path)
 
 
-def stack(trees):
-    return jax.tree.map(lambda *xs: jnp.stack(xs), *trees)
-
-
-def unstack(tree, n: int):
-    return [jax.tree.map(lambda x, i=i: x[i], tree) for i in range(n)]
-
-
-def latest_state(learner: Learner, run_dir, cfg: Config):
-    """``run_dir``'s newest usable checkpoint as (state, step), for ``learner`` under ``cfg``."""
-    mgr = checkpoint.manager(run_dir, cfg.keep_checkpoints)
-    state, step = checkpoint.restore_latest(mgr, learner.init_state(cfg.seed))
-    if state is None:
-        raise BadInput(f"{run_dir}: no usable checkpoint under checkpoints/")
-    return state, step
-
-
-def run_params(run_dir) -> tuple[Config, MetaParams]:
-    """``run_dir``'s config and the meta-learned parameters (theta, alpha, phi) of its latest checkpoint."""
-    cfg = checkpoint.read_config(run_dir)
-    return cfg, latest_state(Learner(cfg, family_of(cfg)), run_dir, cfg)[0].params
-
-
 def init_source(cfg: Config) -> Path:
     """The run directory ``cfg.init_from`` names for this seed (``{seed}`` replaced)."""
     return Path(cfg.init_from.replace("{seed}", str(cfg.seed)))
@@ -123,7 +96,7 @@ def source_phi(source: Path, source_loss: str, loss: str, theirs, phi):
         return {**phi, "linear": theirs}
     hint = (" (leaf-critic and leaf-metric take a meta-imitation run's linear loss with --critic-base linear)"
             if source_loss == "linear" else "")
-    raise BadInput(f"--init-from-loss: {source}'s adaptation loss ({source_loss}) cannot start this run's ({loss}){hint}")
+    raise ConfigError(f"--init-from-loss: {source}'s adaptation loss ({source_loss}) cannot start this run's ({loss}){hint}")
 
 
 def initial_state(learner: Learner, cfg: Config):
@@ -132,7 +105,7 @@ def initial_state(learner: Learner, cfg: Config):
     and phi too."""
     state = learner.init_state(cfg.seed)
     if cfg.init_from_loss and not cfg.init_from:
-        raise BadInput("--init-from-loss needs --init-from RUN, the run whose alpha and loss start this one")
+        raise ConfigError("--init-from-loss needs --init-from RUN, the run whose alpha and loss start this one")
     if not cfg.init_from:
         return state
     source = init_source(cfg)
@@ -140,19 +113,19 @@ def initial_state(learner: Learner, cfg: Config):
     source_cfg, src = run_params(source)
     theta = src.theta
     if not same_shapes(theta, state.params.theta):
-        raise BadInput(f"{source}: its policy does not match this run's (policy={cfg.policy}, hidden={cfg.hidden}, "
+        raise ConfigError(f"{source}: its policy does not match this run's (policy={cfg.policy}, hidden={cfg.hidden}, "
                        f"{learner.family.name} observation/action sizes); --init-from needs the same policy shape")
     if not cfg.init_from_log_std:
         theta = {**theta, "log_std": state.params.theta["log_std"]}
     params = state.params.replace(theta=theta)
     if cfg.init_from_loss:
         if not same_shapes(src.alpha, params.alpha):
-            raise BadInput(f"--init-from-loss: {source} learned alpha for {source_cfg.inner_steps} inner steps, "
+            raise ConfigError(f"--init-from-loss: {source} learned alpha for {source_cfg.inner_steps} inner steps, "
                            f"this run takes {cfg.inner_steps}")
         phi = source_phi(source, loss_name(get_method(source_cfg.method), source_cfg), loss_name(learner.method, cfg),
                          src.phi, params.phi)
         if not same_shapes(phi, params.phi):
-            raise BadInput(f"--init-from-loss: {source}'s adaptation loss has other shapes than this run's "
+            raise ConfigError(f"--init-from-loss: {source}'s adaptation loss has other shapes than this run's "
                            f"(loss_hidden={cfg.loss_hidden})")
         params = params.replace(alpha=src.alpha, phi=phi)
     return state.replace(params=params, opt_state=learner.optimizer.init(params))
@@ -165,7 +138,7 @@ def fold_in_seeds(keys: jax.Array, i) -> jax.Array:
     return jax.vmap(jax.random.fold_in, (0, None))(keys, i)
 
 
-def jit_train_step(learner: Learner, train_set: demos.DemoSet, mesh=None):
+def jit_train_step(learner: Learner, train_set: DemoSet, mesh=None):
     """``step(state, keys) -> (state, metrics)``: the seed-vmapped train step, jitted with its state
     donated; with a mesh, the task batch is sharded over it and everything else is replicated
     (:mod:`leafjax.sharding`).
@@ -206,19 +179,17 @@ def check_bookkeeping(cfg: Config) -> None:
     """Counts that must be positive (a zero ``checkpoint_every`` would divide by zero mid-run)."""
     for name in ("iterations", "checkpoint_every", "keep_checkpoints"):
         if getattr(cfg, name) < 1:
-            raise BadInput(f"--{name.replace('_', '-')} {getattr(cfg, name)}: must be at least 1")
+            raise ConfigError(f"--{name.replace('_', '-')} {getattr(cfg, name)}: must be at least 1")
 
 
 def train_checked(cfg: Config, run_dir, quiet: bool = False) -> dict:
     """What train.py does: :func:`train` once the config's counts and folds are checked and ``run_dir``
     is known to hold no run of another config."""
-    from leafjax.presets import run_config_changes
-
     check_bookkeeping(cfg)
     train_folds(cfg)  # a bad --validation-fold fails here, before any dataset is recorded
     diff = run_config_changes(run_dir, cfg)
     if diff:
-        raise BadInput(f"{run_dir} holds a run with a different config ({', '.join(diff)}); use a new --run-dir")
+        raise ConfigError(f"{run_dir} holds a run with a different config ({', '.join(diff)}); use a new --run-dir")
     return train(cfg, run_dir, quiet=quiet)
 
 
@@ -233,7 +204,7 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
         return train_locked(learner, train_set, cfgs, run_dirs, quiet)
 
 
-def train_locked(learner: Learner, train_set: demos.DemoSet, cfgs: list[Config], run_dirs: list[Path],
+def train_locked(learner: Learner, train_set: DemoSet, cfgs: list[Config], run_dirs: list[Path],
                  quiet: bool) -> list[dict]:
     """:func:`train_seeds`' work once its run dirs are locked: ``cfgs`` are the seeds' configs, one per dir."""
     cfg = learner.cfg

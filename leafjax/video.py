@@ -20,8 +20,19 @@ import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
+from PIL import Image, ImageDraw
 
+from leafjax import checkpoint
+from leafjax.dataset import load_fold
+from leafjax.errors import ConfigError
+from leafjax.evaluate import adapted_theta, eval_dataset, learner_for, restore_params
 from tasks.base import TaskFamily
+from tasks.render import camera, task_model
+
+try:  # optional (the video extra): MP4s; a GIF needs only Pillow
+    import imageio_ffmpeg
+except ImportError:
+    imageio_ffmpeg = None
 
 FORMATS = (".gif", ".mp4")
 DEMO_RGBA = (1.0, 0.55, 0.1, 0.35)  # faint orange
@@ -54,18 +65,13 @@ def check_offscreen_gl() -> None:
 
 
 def check_path(out) -> Path:
-    """``out`` if it names a format this module writes, else a BadInput naming the formats."""
-    from leafjax.cli import BadInput
-
+    """``out`` if it names a format this module writes, else a ConfigError naming the formats."""
     out = Path(out)
     if out.suffix.lower() not in FORMATS:
-        raise BadInput(f"--video {out}: the file must end in {' or '.join(FORMATS)}")
-    if out.suffix.lower() == ".mp4":
-        try:
-            import imageio_ffmpeg  # noqa: F401
-        except ImportError:
-            raise BadInput(f"--video {out}: MP4 needs imageio-ffmpeg (pip install imageio-ffmpeg); "
-                           "a .gif needs nothing more") from None
+        raise ConfigError(f"--video {out}: the file must end in {' or '.join(FORMATS)}")
+    if out.suffix.lower() == ".mp4" and imageio_ffmpeg is None:
+        raise ConfigError(f"--video {out}: MP4 needs imageio-ffmpeg (pip install imageio-ffmpeg); "
+                          "a .gif needs nothing more")
     return out
 
 
@@ -112,8 +118,6 @@ def effector_paths(family: TaskFamily, obs, mask) -> list[np.ndarray]:
 
 def label(frame: np.ndarray, text: str) -> np.ndarray:
     """``frame`` with ``text`` written in its top-left corner."""
-    from PIL import Image, ImageDraw
-
     image = Image.fromarray(frame)
     draw = ImageDraw.Draw(image)
     draw.rectangle((0, 0, 8 + 6 * len(text), 16), fill=(255, 255, 255))
@@ -124,8 +128,6 @@ def label(frame: np.ndarray, text: str) -> np.ndarray:
 def render_episode(family: TaskFamily, task, qpos, mocap, demo_paths, own_path, title: str, success: bool,
                    width: int = 400, height: int = 300) -> list[np.ndarray]:
     """The frames ``[height, width, 3]`` of one episode (see the module docstring)."""
-    from tasks.render import camera, task_model
-
     model = task_model(family, task)
     data = mujoco.MjData(model)
     renderer = offscreen_renderer(model, height, width)
@@ -150,13 +152,9 @@ def save(frames: list[np.ndarray], out: Path, fps: int) -> None:
     """Writes ``frames`` as a GIF (Pillow) or an MP4 (imageio-ffmpeg), by ``out``'s suffix."""
     out.parent.mkdir(parents=True, exist_ok=True)
     if out.suffix.lower() == ".gif":
-        from PIL import Image
-
         images = [Image.fromarray(f) for f in frames]
         images[0].save(out, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0)
         return
-    import imageio_ffmpeg
-
     height, width = frames[0].shape[:2]
     writer = imageio_ffmpeg.write_frames(str(out), (width, height), fps=fps, macro_block_size=1)
     writer.send(None)
@@ -173,9 +171,6 @@ def write_video(run_dir, out, fold: int, demos_path=None, inner_steps: int | Non
     Inputs are those of an evaluation that already checked them (eval.py renders after evaluating).
     Returns what the video shows, for eval.py's JSON line.
     """
-    from leafjax import checkpoint, demos
-    from leafjax.evaluate import adapted_theta, eval_dataset, learner_for, restore_params
-
     out = check_path(out)
     cfg = checkpoint.read_config(run_dir)
     learner = learner_for(cfg)
@@ -183,7 +178,7 @@ def write_video(run_dir, out, fold: int, demos_path=None, inner_steps: int | Non
     inner_steps = cfg.inner_steps if inner_steps is None else inner_steps
     stacked, _ = restore_params(learner, [run_dir], [cfg], log=lambda *_: None)
     params = None if stacked is None else jax.tree.map(lambda x: x[0], stacked)
-    demo_set = demos.load_fold(eval_dataset(cfg, family, demos_path), fold, family)
+    demo_set = load_fold(eval_dataset(cfg, family, demos_path), fold, family)
 
     @jax.jit
     def episode(demos_i, task, key):

@@ -7,50 +7,23 @@ demand: a run's config.json keeps that string, so ``eval.py`` imports it again.
 
 from __future__ import annotations
 
+import argparse
 import functools
 import importlib
 from collections.abc import Callable
 
 from tasks.base import TaskFamily
-
-
-def _point_nav() -> TaskFamily:
-    from tasks.point_nav import PointNav
-
-    return PointNav()
-
-
-def _reacher() -> TaskFamily:
-    from tasks.reacher import Reacher
-
-    return Reacher()
-
-
-def _door(**options) -> TaskFamily:
-    from tasks.gripper import Door
-
-    return Door(**options)
-
-
-def _pick(**options) -> TaskFamily:
-    from tasks.gripper import Pick
-
-    return Pick(**options)
-
-
-def _mixed(**options) -> TaskFamily:
-    from tasks.gripper import Mixed
-
-    return Mixed(**options)
-
+from tasks.gripper import Door, Mixed, Pick
+from tasks.point_nav import PointNav
+from tasks.reacher import Reacher
 
 # name -> (constructor, one-line description)
 FAMILIES: dict[str, tuple[Callable[[], TaskFamily], str]] = {
-    "point_nav": (_point_nav, "point mass; reach the goal of two targets in a 40x40 cm box (50 steps)"),
-    "door": (_door, "gripper before 3 hinged doors; open the goal door's handle >= 20 cm (100 steps)"),
-    "pick": (_pick, "gripper and 3 boxes on a table; lift the goal box 10 cm, held, to within 2 cm (100 steps)"),
-    "mixed": (_mixed, "3 doors and 3 boxes in one scene; open the goal door or lift the goal box (100 steps)"),
-    "reacher": (_reacher, "2-link planar arm; put the fingertip on the goal of two targets within reach (50 steps)"),
+    "point_nav": (PointNav, "point mass; reach the goal of two targets in a 40x40 cm box (50 steps)"),
+    "door": (Door, "gripper before 3 hinged doors; open the goal door's handle >= 20 cm (100 steps)"),
+    "pick": (Pick, "gripper and 3 boxes on a table; lift the goal box 10 cm, held, to within 2 cm (100 steps)"),
+    "mixed": (Mixed, "3 doors and 3 boxes in one scene; open the goal door or lift the goal box (100 steps)"),
+    "reacher": (Reacher, "2-link planar arm; put the fingertip on the goal of two targets within reach (50 steps)"),
 }
 
 
@@ -112,8 +85,6 @@ def make(name: str, **options) -> TaskFamily:
 
 def family_arg(name: str) -> str:
     """An argparse ``type`` for a family name or import path: a bad one exits 2 saying why."""
-    import argparse
-
     try:
         constructor(name)
     except UnknownName as e:

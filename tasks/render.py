@@ -19,6 +19,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 from mujoco import mjx
+from PIL import Image
 
 from tasks.base import Task, TaskFamily
 from tasks.registry import FAMILIES, family_arg, make
@@ -84,8 +85,6 @@ def render_task(family: TaskFamily, task: Task, key: jax.Array, steps=(0,), widt
 
 
 def save_png(image: np.ndarray, path: Path) -> None:
-    from PIL import Image
-
     path.parent.mkdir(parents=True, exist_ok=True)
     Image.fromarray(image).save(path)
 

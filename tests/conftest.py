@@ -38,7 +38,7 @@ def tiny_data_dir(tmp_path_factory) -> Path:
     run of the tiny preset.  Tests that damage demos work on copies of it."""
     import fcntl
 
-    from leafjax.demos import ensure_dataset
+    from leafjax.dataset import ensure_dataset
     from tasks.registry import make
 
     cfg = get_preset("tiny")
@@ -61,7 +61,7 @@ def biased_demos_100(tmp_path_factory):
     """A dataset of 100 point_nav tasks (20 per fold) with the shipped checkpoints' flaw: demos biased
     by 10 cm, dataset seed 0 (so the same bias direction)."""
     from leafjax.config import DataConfig
-    from leafjax.demos import ensure_dataset
+    from leafjax.dataset import ensure_dataset
     from tasks.registry import make
 
     return ensure_dataset(make("point_nav"), DataConfig(flaw="biased", bias=0.10, n_tasks=100),

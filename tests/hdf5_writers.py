@@ -15,7 +15,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from leafjax.demos import N_FOLDS, load_folds
+from leafjax.dataset import N_FOLDS, load_folds
 
 Edit = Callable[[str, h5py.Group], None]
 

@@ -21,7 +21,7 @@ import numpy as np
 from compile_log import CompileLog
 
 from leafjax import checkpoint, sharding
-from leafjax.cli import BadInput
+from leafjax.errors import ConfigError
 from leafjax.meta import Learner
 from leafjax.presets import get_preset
 from leafjax.trainer import train
@@ -40,7 +40,7 @@ def split_output_spec() -> str:
 def indivisible_error(cfg) -> str:
     try:
         sharding.mesh_for(dataclasses.replace(cfg, tasks_per_batch=N_DEVICES + 2))
-    except BadInput as e:
+    except ConfigError as e:
         return str(e)
     return ""
 

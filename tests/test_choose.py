@@ -6,6 +6,7 @@ import pytest
 
 from experiments import choose
 from leafjax.cli import BadInput
+from leafjax.errors import ConfigError
 
 
 @pytest.fixture
@@ -30,7 +31,7 @@ def test_a_candidate_is_scored_on_its_validation_fold_and_listed(results, tiny_d
 
 
 def test_the_held_out_fold_and_a_missing_setting_are_refused(results):
-    with pytest.raises(BadInput, match="held-out"):
+    with pytest.raises(ConfigError, match="held-out"):
         choose.main(["c", "--fold", "4", "--", "--preset", "tiny"])
     with pytest.raises(BadInput, match="after --"):
         choose.main(["c", "--fold", "0"])

@@ -58,7 +58,7 @@ def test_eval_prints_the_json_contract(tiny_run, capsys):
 
 @pytest.mark.slow
 def test_runs_that_differ_in_training_length_evaluate_together(tiny_run, tmp_path):
-    from leafjax.cli import BadInput
+    from leafjax.errors import ConfigError
     from leafjax.evaluate import evaluate_runs
 
     def copy(name, **changes):
@@ -71,7 +71,7 @@ def test_runs_that_differ_in_training_length_evaluate_together(tiny_run, tmp_pat
     first, again = evaluate_runs([tiny_run, longer], episodes=8, log=lambda *_: None)
     assert first["success_rate"] == again["success_rate"]
     assert first["checkpoint_iteration"] == again["checkpoint_iteration"] is not None
-    with pytest.raises(BadInput, match="must differ only in iterations and seed"):
+    with pytest.raises(ConfigError, match="must differ only in iterations and seed"):
         evaluate_runs([tiny_run, copy("other", entropy_coef=0.5)], episodes=8, log=lambda *_: None)
 
 

@@ -10,7 +10,8 @@ from clitools import ROOT, error_lines, last_json, run_in_process, run_process
 import eval as eval_cli
 from leafjax import convert as convert_cli
 from leafjax.convert import Spec, convert
-from leafjax.demos import N_FOLDS, DemoError, load_fold
+from leafjax.dataset import N_FOLDS, load_fold
+from leafjax.errors import DemoError
 from leafjax.evaluate import wilson_interval
 from tasks.registry import make
 

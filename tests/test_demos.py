@@ -10,8 +10,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from leafjax import dataset as disk
 from leafjax import demos
 from leafjax.config import DataConfig
+from leafjax.types import moving_frames
 from tasks import make
 from tasks.point_nav import HALF_WIDTH
 
@@ -29,7 +31,7 @@ def small(flaw="perfect", **kw):
 def dataset(family, tmp_path_factory):
     path = tmp_path_factory.mktemp("ds") / "biased"
     cfg = small("biased")
-    demos.save(path, family, cfg, demos.generate(family, cfg))
+    disk.save(path, family, cfg, demos.generate(family, cfg))
     return path
 
 
@@ -51,8 +53,8 @@ def test_moving_frames_masks_the_still_frames_and_zero_keeps_all():
     # action norms 0.5, 0.1 (at the threshold: masked), 0.05, and 1.0 on a frame already masked
     d = demos.Demos(obs=jnp.zeros((4, 1)), actions=jnp.array([[0.3, 0.4], [0.06, 0.08], [0.0, 0.05], [1.0, 0.0]]),
                     mask=jnp.array([True, True, True, False]))
-    np.testing.assert_array_equal(demos.moving_frames(d, 0.1).mask, [True, False, False, False])
-    assert demos.moving_frames(d, 0.0) is d
+    np.testing.assert_array_equal(moving_frames(d, 0.1).mask, [True, False, False, False])
+    assert moving_frames(d, 0.0) is d
 
 
 def test_truncate_zeroes_and_masks_the_tail():
@@ -89,7 +91,7 @@ def test_bias_seed_keeps_a_direction_while_the_tasks_change(family):
     goal = ds.task.targets[jnp.arange(20), ds.task.goal_idx]
     end = ds.demos.obs[:, :, -1, :2] / 5.0
     np.testing.assert_allclose(end - goal[:, None], jnp.broadcast_to(demos.dataset_bias(base, 2), end.shape), atol=2e-3)
-    assert demos.dataset_name(kept) != demos.dataset_name(new_seed)
+    assert disk.dataset_name(kept) != disk.dataset_name(new_seed)
     # only biased demos aim with it: a mixed dataset's other demos stay as they were
     mixed = dataclasses.replace(new_seed, flaw="mixed")
     a, b = (demos.generate(family, m).demos.actions for m in (mixed, dataclasses.replace(mixed, bias_seed=base.seed)))
@@ -143,7 +145,7 @@ def test_gesture_is_refused_where_the_family_has_none(family):
 
 
 def test_folds_are_disjoint_by_task(dataset, family):
-    folds = [demos.load_fold(dataset, k, family) for k in range(demos.N_FOLDS)]
+    folds = [disk.load_fold(dataset, k, family) for k in range(disk.N_FOLDS)]
     ids = [set(np.asarray(f.task_id).tolist()) for f in folds]
     assert sum(map(len, ids)) == 20 and len(set().union(*ids)) == 20
     layouts = [{tuple(np.round(np.asarray(t), 6).ravel()) for t in f.task.targets} for f in folds]
@@ -153,7 +155,7 @@ def test_folds_are_disjoint_by_task(dataset, family):
 
 
 def test_fold_of_deals_round_robin():
-    np.testing.assert_array_equal(demos.fold_of(np.arange(7)), [0, 1, 2, 3, 4, 0, 1])
+    np.testing.assert_array_equal(disk.fold_of(np.arange(7)), [0, 1, 2, 3, 4, 0, 1])
 
 
 def _copy(dataset, tmp_path):
@@ -198,7 +200,7 @@ def test_loader_names_file_and_field(dataset, family, tmp_path, damage, field):
     path = _copy(dataset, tmp_path)
     damage(path)
     with pytest.raises(demos.DemoError) as err:
-        demos.load_fold(path, 1, family)
+        disk.load_fold(path, 1, family)
     assert f"'{field}'" in str(err.value) and str(path) in str(err.value)
 
 
@@ -209,14 +211,14 @@ def test_loader_checks_metadata(dataset, family, tmp_path, key, value):
     meta[key] = value
     (path / "metadata.json").write_text(json.dumps(meta))
     with pytest.raises(demos.DemoError, match=key):
-        demos.load_fold(path, 0, family)
+        disk.load_fold(path, 0, family)
 
 
 def test_dataset_name_changes_with_flaw_parameters():
-    assert demos.dataset_name(small("biased")) != demos.dataset_name(small("biased", bias=0.05))
-    assert demos.dataset_name(small("biased")) == demos.dataset_name(small("biased"))
-    assert demos.dataset_name(small("biased")) != demos.dataset_name(small("biased", expert_speed=0.5))
-    assert demos.dataset_name(small("biased")) != demos.dataset_name(small("biased", expert_gain=10.0))
+    assert disk.dataset_name(small("biased")) != disk.dataset_name(small("biased", bias=0.05))
+    assert disk.dataset_name(small("biased")) == disk.dataset_name(small("biased"))
+    assert disk.dataset_name(small("biased")) != disk.dataset_name(small("biased", expert_speed=0.5))
+    assert disk.dataset_name(small("biased")) != disk.dataset_name(small("biased", expert_gain=10.0))
 
 
 def test_a_field_added_later_leaves_old_dataset_names_as_they_were():
@@ -224,8 +226,8 @@ def test_a_field_added_later_leaves_old_dataset_names_as_they_were():
     before them keep their folders."""
     cfg = small("biased")
     old = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("expert_speed", "bias_seed", "expert_gain")}
-    digest = hashlib.sha256(json.dumps({"schema_version": demos.SCHEMA_VERSION, **old}, sort_keys=True).encode())
-    assert demos.dataset_name(cfg) == f"point_nav-biased-{digest.hexdigest()[:10]}"
+    digest = hashlib.sha256(json.dumps({"schema_version": disk.SCHEMA_VERSION, **old}, sort_keys=True).encode())
+    assert disk.dataset_name(cfg) == f"point_nav-biased-{digest.hexdigest()[:10]}"
 
 
 def test_expert_speed_scales_every_commanded_action(family):
@@ -276,7 +278,7 @@ def test_two_runs_generating_the_same_dataset_at_once(tmp_path, monkeypatch):
     """A second process that finishes generating after the first wrote the dataset uses the first's
     copy (found: two train.py runs of one preset started together crashed on the rename)."""
     family, cfg = make("point_nav"), DataConfig(n_tasks=10)
-    first = demos.ensure_dataset(family, cfg, tmp_path / "first")
+    first = disk.ensure_dataset(family, cfg, tmp_path / "first")
     real_generate = demos.generate
 
     def generate_while_another_finishes(family, cfg):
@@ -285,6 +287,6 @@ def test_two_runs_generating_the_same_dataset_at_once(tmp_path, monkeypatch):
         return result
 
     monkeypatch.setattr(demos, "generate", generate_while_another_finishes)
-    path = demos.ensure_dataset(family, cfg, tmp_path / "shared")
+    path = disk.ensure_dataset(family, cfg, tmp_path / "shared")
     assert path == tmp_path / "shared" / first.name and (path / "metadata.json").exists()
     assert [p.name for p in (tmp_path / "shared").iterdir()] == [first.name]  # no temp folder left

@@ -10,7 +10,7 @@ import pytest
 from experiments import fresh_tasks
 from experiments.common import record_dataset
 from leafjax import checkpoint
-from leafjax.demos import load_fold
+from leafjax.dataset import load_fold
 from leafjax.presets import get_preset
 from tasks.registry import make
 

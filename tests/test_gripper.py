@@ -17,7 +17,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from leafjax.demos import N_FOLDS, fold_of
+from leafjax.dataset import N_FOLDS, fold_of
 from tasks import gripper as G
 from tasks import gripper_scene as S
 from tasks.check import rollout_policy
@@ -335,12 +335,12 @@ def test_door_progress_cap_pays_the_opening_past_success_up_to_the_cap():
 
 
 def test_door_progress_cap_is_refused_where_it_cannot_apply():
-    from leafjax.cli import BadInput
     from leafjax.config import Config, DataConfig
+    from leafjax.errors import ConfigError
     from leafjax.meta import family_of
 
     assert family_of(Config(data=DataConfig(family="door"), door_progress_cap=1.25)).door_progress_cap == 1.25
-    with pytest.raises(BadInput, match="no doors"):
+    with pytest.raises(ConfigError, match="no doors"):
         family_of(Config(data=DataConfig(family="pick"), door_progress_cap=1.25))
-    with pytest.raises(BadInput, match="> 0"):
+    with pytest.raises(ConfigError, match="> 0"):
         family_of(Config(data=DataConfig(family="door"), door_progress_cap=0.0))

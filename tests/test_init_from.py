@@ -10,11 +10,12 @@ import pytest
 
 from bench.common import start_state
 from leafjax import sharding
-from leafjax.cli import BadInput
-from leafjax.demos import Demos
+from leafjax.errors import ConfigError
 from leafjax.meta import Learner, loss_name
 from leafjax.methods import get_method
-from leafjax.trainer import initial_state, run_params, train
+from leafjax.runs import run_params
+from leafjax.trainer import initial_state, train
+from leafjax.types import Demos
 from tasks import make
 
 
@@ -42,10 +43,10 @@ def test_init_from_takes_theta_and_refuses_another_shape(tiny_cfg, tmp_path):
     fresh = Learner(source, make(cfg.data.family)).init_state(source.seed).params.theta
     assert any(not np.array_equal(a, b) for a, b in zip(jax.tree.leaves(theta), jax.tree.leaves(fresh)))
     other_seed = dataclasses.replace(cfg, seed=tiny_cfg.seed + 1)  # "{seed}" names mi1, which does not exist
-    with pytest.raises(BadInput, match="names no run directory"):
+    with pytest.raises(ConfigError, match="names no run directory"):
         initial_state(Learner(other_seed, make(cfg.data.family)), other_seed)
     wider = dataclasses.replace(cfg, hidden=(8,))
-    with pytest.raises(BadInput, match="does not match"):
+    with pytest.raises(ConfigError, match="does not match"):
         initial_state(Learner(wider, make(cfg.data.family)), wider)
     check_init_from_loss(cfg, src)
 
@@ -74,13 +75,13 @@ def check_init_from_loss(cfg, src):
         for a, b in zip(jax.tree.leaves(ours), jax.tree.leaves(theirs)):
             np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
         assert any(not np.allclose(a, b) for a, b in zip(jax.tree.leaves(ours), jax.tree.leaves(src.theta)))
-    with pytest.raises(BadInput, match="--critic-base linear"):
+    with pytest.raises(ConfigError, match="--critic-base linear"):
         l2_base = dataclasses.replace(cfg, init_from_loss=True)
         initial_state(Learner(l2_base, family), l2_base)
-    with pytest.raises(BadInput, match="needs --init-from"):
+    with pytest.raises(ConfigError, match="needs --init-from"):
         alone = dataclasses.replace(cfg, init_from="", init_from_loss=True)
         initial_state(Learner(alone, family), alone)
-    with pytest.raises(BadInput, match=r"loss \(linear\) cannot start this run's \(metric\)"):
+    with pytest.raises(ConfigError, match=r"loss \(linear\) cannot start this run's \(metric\)"):
         metric = dataclasses.replace(cfg, method="leaf-metric", init_from_loss=True)
         initial_state(Learner(metric, family), metric)
 
@@ -90,7 +91,7 @@ def test_critic_base_linear_needs_a_learned_base(tiny_cfg, method):
     """--critic-base linear chooses the base of leaf-critic's Q or leaf-metric's residual; a method
     with neither is refused."""
     cfg = dataclasses.replace(tiny_cfg, method=method, critic_base="linear")
-    with pytest.raises(BadInput, match="only leaf-critic and leaf-metric"):
+    with pytest.raises(ConfigError, match="only leaf-critic and leaf-metric"):
         Learner(cfg, make(cfg.data.family))
 
 

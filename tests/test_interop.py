@@ -13,7 +13,7 @@ from hdf5_writers import ROBOMIMIC_FLAGS, dataset_episodes, write_minari, write_
 
 import eval as eval_cli  # noqa: E402
 from leafjax import convert as convert_cli  # noqa: E402
-from leafjax.demos import N_FOLDS  # noqa: E402
+from leafjax.dataset import N_FOLDS  # noqa: E402
 from tasks.registry import make  # noqa: E402
 
 CHECKPOINT = ROOT / "checkpoints/table1/point_nav/leaf-metric/seed0"

@@ -6,10 +6,11 @@ import jax
 import pytest
 from compile_log import OPTIMISED
 
-from leafjax import demos, evaluate
+from leafjax import dataset, evaluate
+from leafjax.dataset import dataset_path
 from leafjax.meta import Learner
 from leafjax.presets import get_preset
-from leafjax.trainer import dataset_path, train_folds
+from leafjax.trainer import train_folds
 from tasks import make
 
 ITERATIONS = 26
@@ -32,8 +33,8 @@ def test_point_nav_perfect_learns(tmp_path):
     family = make("point_nav")
     learner = Learner(cfg, family)
     path = dataset_path(cfg, family)
-    train_set = demos.load_folds(path, train_folds(cfg), family)
-    heldout = demos.load_fold(path, cfg.heldout_fold, family)
+    train_set = dataset.load_folds(path, train_folds(cfg), family)
+    heldout = dataset.load_fold(path, cfg.heldout_fold, family)
     step = jax.jit(learner.make_train_step(train_set), compiler_options=OPTIMISED)
     state = learner.init_state(cfg.seed)
     successes = []

@@ -61,7 +61,7 @@ def wait_for(path, proc, timeout: float = 600) -> None:
 def test_a_second_training_of_a_run_dir_in_use_exits_2_naming_the_first(tmp_path, tiny_data_dir):
     from leafjax.checkpoint import read_config
     from leafjax.evaluate import learner_for
-    from leafjax.trainer import latest_state
+    from leafjax.runs import latest_state
 
     run_dir = tmp_path / "run"
     args = ["train.py", "--preset", "tiny", "--run-dir", run_dir, "--data-dir", tiny_data_dir, "--quiet",

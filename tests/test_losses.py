@@ -6,10 +6,10 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from leafjax.adapt import MetaParams, init_alpha, make_adapt
-from leafjax.demos import Demos
+from leafjax.adapt import init_alpha, make_adapt
 from leafjax.losses import LOSSES, l2_value, masked_mean
 from leafjax.networks import init_policy, make_policy
+from leafjax.types import Demos, MetaParams
 
 OBS, ACT, T = 5, 2, 6
 

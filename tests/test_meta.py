@@ -7,10 +7,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from leafjax import demos
-from leafjax.meta import Learner, MetaBatch
+from leafjax import dataset
+from leafjax.dataset import dataset_path
+from leafjax.meta import Learner
 from leafjax.rollout import rollout
-from leafjax.trainer import dataset_path
+from leafjax.types import MetaBatch
 from tasks import make
 
 
@@ -22,7 +23,7 @@ def norms(tree):
 def fold0(tiny_cfg):
     """Fold 0 (10 tasks) of the tiny preset's dataset (recorded once for the test run, conftest)."""
     family = make(tiny_cfg.data.family)
-    return demos.load_fold(dataset_path(tiny_cfg, family), 0, family)
+    return dataset.load_fold(dataset_path(tiny_cfg, family), 0, family)
 
 
 @pytest.fixture(scope="module")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from leafjax import networks
-from leafjax.cli import BadInput
+from leafjax.errors import ConfigError
 from leafjax.meta import Learner
 from tasks import make
 from tasks.base import targets_layout
@@ -65,5 +65,5 @@ def test_slots_gradient_reaches_the_scores(slots):
 def test_policy_errors_name_the_problem(tiny_cfg):
     with pytest.raises(UnknownName, match="unknown policy 'bogus'; valid: mlp, slots"):
         Learner(dataclasses.replace(tiny_cfg, policy="bogus"), make("point_nav"))
-    with pytest.raises(BadInput, match="door family's observation lists no target slots"):
+    with pytest.raises(ConfigError, match="door family's observation lists no target slots"):
         Learner(dataclasses.replace(tiny_cfg, policy="slots"), make("door"))

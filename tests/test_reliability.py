@@ -30,13 +30,14 @@ from compile_log import CompileLog
 
 import eval as eval_cli
 import train as train_cli
-from leafjax import checkpoint, demos, health, trainer
-from leafjax.cli import BadInput
+from leafjax import checkpoint, dataset, demos, health, trainer
 from leafjax.config import Config, DataConfig
+from leafjax.dataset import dataset_path
+from leafjax.errors import ConfigError
 from leafjax.meta import Learner
 from leafjax.methods import METHODS
 from leafjax.presets import get_preset
-from leafjax.trainer import dataset_path, train_folds
+from leafjax.trainer import train_folds
 from tasks.registry import FAMILIES, make
 
 ITERATIONS, CHECKPOINT_EVERY, KEEP = 6, 2, 2  # checkpoints 2, 4, 6 are written; 4 and 6 are kept
@@ -443,7 +444,7 @@ def record_without_physics(family, task, flaw, key, speed=1.0, gain=1.0):
     """``demos.record_demo`` minus the simulation: zero trajectories of the right shapes, masked as
     the flaw says.  Leakage is a property of task sampling and of the fold split, not of the
     trajectories, and simulating the gripper families costs minutes on a CPU."""
-    horizon, obs, act = demos.sizes(family)
+    horizon, obs, act = dataset.sizes(family)
     zeros = demos.Demos(obs=jnp.zeros((horizon, obs)), actions=jnp.zeros((horizon, act)), mask=jnp.ones(horizon, bool))
     return demos.truncate(zeros, flaw.steps_left), jnp.array(False)
 
@@ -464,18 +465,18 @@ def test_no_task_in_both_training_and_heldout_folds(family_name, flaw, tmp_path,
     family = make(family_name)
     cfg = Config(data=DataConfig(family=family_name, flaw=flaw, n_tasks=50, n_demos=1), data_dir=str(tmp_path))
     path = dataset_path(cfg, family)
-    folds = [demos.load_fold(path, k, family) for k in range(demos.N_FOLDS)]
+    folds = [dataset.load_fold(path, k, family) for k in range(dataset.N_FOLDS)]
     assert sum(f.n_tasks for f in folds) == 50
-    for heldout in range(demos.N_FOLDS):
-        training = demos.concat([folds[k] for k in train_folds(dataclasses.replace(cfg, heldout_fold=heldout))])
+    for heldout in range(dataset.N_FOLDS):
+        training = dataset.concat([folds[k] for k in train_folds(dataclasses.replace(cfg, heldout_fold=heldout))])
         shared = task_rows(training) & task_rows(folds[heldout])
         assert not shared, f"{len(shared)} task(s) of held-out fold {heldout} are also in training folds"
     # a validation fold is kept out of training too, and may not be the held-out one
     held_out_both = dataclasses.replace(cfg, validation_fold=0)
     assert train_folds(held_out_both) == [1, 2, 3]
-    assert not task_rows(demos.concat([folds[k] for k in train_folds(held_out_both)])) & task_rows(folds[0])
+    assert not task_rows(dataset.concat([folds[k] for k in train_folds(held_out_both)])) & task_rows(folds[0])
     for bad in (4, 5, -1):
-        with pytest.raises(BadInput, match="--validation-fold"):
+        with pytest.raises(ConfigError, match="--validation-fold"):
             train_folds(dataclasses.replace(cfg, validation_fold=bad))
 
 

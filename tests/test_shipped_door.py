@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from leafjax.config import DataConfig
-from leafjax.demos import ensure_dataset
+from leafjax.dataset import ensure_dataset
 from leafjax.evaluate import evaluate_runs_at_steps
 from tasks.registry import make
 
