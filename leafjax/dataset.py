@@ -23,8 +23,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from leafjax import demos
 from leafjax.config import Config, DataConfig, data_identity
-from leafjax.demos import generate
 from leafjax.errors import DemoError
 from leafjax.types import Demos, DemoSet
 from tasks.base import TaskFamily
@@ -114,7 +114,7 @@ def ensure_dataset(family: TaskFamily, cfg: DataConfig, data_dir: str | Path) ->
     path = Path(data_dir) / dataset_name(cfg)
     if not (path / "metadata.json").exists():
         try:
-            save(path, family, cfg, generate(family, cfg))
+            save(path, family, cfg, demos.generate(family, cfg))
         except OSError:
             if not (path / "metadata.json").exists():
                 raise
