@@ -20,7 +20,7 @@ from pathlib import Path
 
 from leafjax import checkpoint, plots
 from leafjax.evaluate import learner_for
-from leafjax.trainer import latest_params
+from leafjax.runs import latest_params
 
 CHECKPOINTS = Path("checkpoints")
 MANIFEST = "MANIFEST.json"

@@ -11,8 +11,7 @@ from clitools import last_json, run_process
 
 from experiments import ship
 from leafjax import checkpoint
-from leafjax.checkpoint import RunDirError
-from leafjax.cli import BadInput
+from leafjax.errors import ConfigError, RunDirError
 from leafjax.evaluate import evaluate_runs
 from leafjax.presets import get_preset
 from leafjax.trainer import train, train_checked
@@ -68,7 +67,7 @@ def test_a_shipped_run_evaluates_as_the_run_and_cannot_be_resumed(shipped_tiny):
     cfg, run, shipped = shipped_tiny
     ours, theirs = (evaluate_runs([d], episodes=8, log=lambda *_: None)[0] for d in (run, shipped))
     assert ours["successes"] == theirs["successes"] and theirs["checkpoint_iteration"] == 3
-    with pytest.raises(BadInput, match="cannot be resumed"):
+    with pytest.raises(ConfigError, match="cannot be resumed"):
         train_checked(cfg, shipped, quiet=True)
 
 
