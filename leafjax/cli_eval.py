@@ -26,13 +26,13 @@ def prefer_offscreen_gl(argv: list[str]) -> None:
 prefer_offscreen_gl(sys.argv[1:])
 
 from leafjax import compile_cache, progress, video  # noqa: E402
-from leafjax.cli import run_main  # noqa: E402
+from leafjax.cli import program_name, run_main  # noqa: E402
 from leafjax.evaluate import evaluate_runs_at_steps  # noqa: E402
 from leafjax.presets import catalogue  # noqa: E402
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="eval.py", description=__doc__, epilog=catalogue(),
+    p = argparse.ArgumentParser(prog=program_name("eval.py"), description=__doc__, epilog=catalogue(),
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("run_dir", help="a run directory written by train.py")
     p.add_argument("--fold", type=int, default=None, help="fold to evaluate (default: the run's held-out fold)")

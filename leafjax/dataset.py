@@ -127,14 +127,19 @@ def fail(file: Path, field: str, why: str):
     raise DemoError(f"{file}: field '{field}': {why}")
 
 
+def read_json_file(file: Path, missing: str = "file not found") -> dict:
+    """``file``'s JSON object; a missing or unreadable file is a DemoError naming it (``missing`` says why)."""
+    if not file.exists():
+        fail(file, file.name, missing)
+    try:
+        return json.loads(file.read_text())
+    except json.JSONDecodeError as e:
+        fail(file, file.name, f"not valid JSON ({e})")
+
+
 def read_metadata(path: Path, family: TaskFamily) -> dict:
     file = Path(path) / "metadata.json"
-    if not file.exists():
-        fail(file, "metadata.json", "file not found")
-    try:
-        meta = json.loads(file.read_text())
-    except json.JSONDecodeError as e:
-        fail(file, "metadata.json", f"not valid JSON ({e})")
+    meta = read_json_file(file)
     for key in ("schema_version", "family", "flaw"):
         if key not in meta:
             fail(file, key, "missing")

@@ -24,7 +24,6 @@ output is a Minari dataset by the package's own definition (``minari.MinariDatas
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import shutil
 import tomllib
@@ -33,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from leafjax.dataset import fail, load_folds, read_metadata
+from leafjax.dataset import fail, load_folds, read_json_file, read_metadata
 from leafjax.episodes import RawEpisode, Spec
 from leafjax.errors import DemoError
 from tasks.base import TaskFamily
@@ -219,12 +218,7 @@ def minari_file(src: Path) -> Path:
     src = Path(src)
     data = src / "data" if (src / "data").is_dir() else src
     meta_file = data / "metadata.json"
-    if not meta_file.exists():
-        fail(meta_file, "metadata.json", "missing: not a Minari dataset folder (DIR/data/{main_data.hdf5, metadata.json})")
-    try:
-        meta = json.loads(meta_file.read_text())
-    except json.JSONDecodeError as e:
-        fail(meta_file, "metadata.json", f"not valid JSON ({e})")
+    meta = read_json_file(meta_file, "missing: not a Minari dataset folder (DIR/data/{main_data.hdf5, metadata.json})")
     if meta.get("data_format", "hdf5") != "hdf5":
         fail(meta_file, "data_format", f"is {meta['data_format']!r}; only hdf5 Minari datasets are read")
     if not (data / MINARI_FILE.name).exists():
