@@ -187,9 +187,6 @@ def train_checked(cfg: Config, run_dir, quiet: bool = False) -> dict:
     is known to hold no run of another config."""
     check_bookkeeping(cfg)
     train_folds(cfg)  # a bad --validation-fold fails here, before any dataset is recorded
-    if checkpoint.params_path(run_dir).exists():
-        raise ConfigError(f"{run_dir} is a shipped run (parameters only, no optimiser state): it cannot be resumed; "
-                       "train into a new --run-dir")
     diff = run_config_changes(run_dir, cfg)
     if diff:
         raise ConfigError(f"{run_dir} holds a run with a different config ({', '.join(diff)}); use a new --run-dir")
@@ -200,6 +197,10 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
     """Trains one config under several seeds at once (a vmapped seed axis), one run dir each."""
     cfgs = [dataclasses.replace(cfg, seed=s) for s in seeds]
     run_dirs = [Path(d) for d in run_dirs]
+    for d in run_dirs:  # every trainer (train.py, the experiments) comes through here
+        if checkpoint.params_path(d).exists():
+            raise ConfigError(f"{d} is a shipped run (parameters only, no optimiser state): it cannot be resumed; "
+                              "train into a new --run-dir")
     family = family_of(cfg)
     learner = Learner(cfg, family)
     train_set = training_set(learner, cfg)  # loaded and validated before anything is written

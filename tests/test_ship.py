@@ -69,6 +69,8 @@ def test_a_shipped_run_evaluates_as_the_run_and_cannot_be_resumed(shipped_tiny):
     assert ours["successes"] == theirs["successes"] and theirs["checkpoint_iteration"] == 3
     with pytest.raises(ConfigError, match="cannot be resumed"):
         train_checked(cfg, shipped, quiet=True)
+    with pytest.raises(ConfigError, match="cannot be resumed"):  # the experiments' path too
+        train(cfg, shipped, quiet=True)
 
 
 def test_damaged_shipped_parameters_are_named(shipped_tiny, tmp_path):
