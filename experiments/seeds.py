@@ -46,9 +46,26 @@ def seed_config(preset: str, seed: int, validation_fold: int | None, method: str
     return cfg if validation_fold is None else dataclasses.replace(cfg, validation_fold=validation_fold)
 
 
-def cell_name(preset: str, method: str | None) -> str:
-    """What a result and its run dirs are called: the preset, or ``P+METHOD`` for another row of it."""
-    return preset if method is None or method == get_preset(preset).method else f"{preset}+{method}"
+def with_settings(cfg: Config, settings: list[str]) -> Config:
+    """``cfg`` with each ``FIELD=VALUE`` (``data.FIELD=VALUE`` for the dataset's) set: a development
+    candidate, scored on the validation fold before a preset adopts it."""
+    for setting in settings:
+        key, sep, value = setting.partition("=")
+        section, _, field = key.rpartition(".")
+        owner = cfg.data if section == "data" else cfg
+        if not sep or section not in ("", "data") or field not in {f.name for f in dataclasses.fields(owner)}:
+            raise SystemExit(f"--set {setting}: expected FIELD=VALUE or data.FIELD=VALUE with a field of the config")
+        old = getattr(owner, field)
+        new = dataclasses.replace(owner, **{field: type(old)(value) if old is not None else value})
+        cfg = dataclasses.replace(cfg, data=new) if section == "data" else new
+    return cfg
+
+
+def cell_name(preset: str, method: str | None, settings: list[str] = ()) -> str:
+    """What a result and its run dirs are called: the preset, or ``P+METHOD`` for another row of it, and
+    ``~FIELD-VALUE`` for each setting of a development candidate."""
+    name = preset if method is None or method == get_preset(preset).method else f"{preset}+{method}"
+    return name + "".join(f"~{s.rpartition('.')[2].replace('=', '-')}" for s in settings)
 
 
 def run_root(runs: Path, preset: str, validation_fold: int | None) -> Path:
@@ -141,6 +158,8 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--method", default=None, help="another row of the preset's table (a baseline)")
     p.add_argument("--validation-fold", type=int, default=None,
                    help="development: keep this fold out of training and score on it (docs/protocol.md)")
+    p.add_argument("--set", dest="settings", action="append", default=[], metavar="FIELD=VALUE",
+                   help="a development candidate's setting (with --validation-fold only; repeatable)")
     p.add_argument("--stage", choices=["all", "data", "train", "eval"], default="all")
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--runs", type=Path, default=Path("results/runs/recipes"), help="where the run dirs go")
@@ -153,10 +172,14 @@ def main(argv=None) -> int:
     args = parser().parse_args(argv)
     progress.set_quiet(args.quiet)
     out = args.out or common.RESULTS / "seeds"
-    cfgs = [seed_config(args.preset, s, args.validation_fold, args.method) for s in args.seeds]
+    if args.settings and args.validation_fold is None:
+        raise SystemExit("--set makes a development candidate: it is scored on --validation-fold, never the held-out "
+                         "fold (a preset adopts it before its fresh seeds train)")
+    cfgs = [with_settings(seed_config(args.preset, s, args.validation_fold, args.method), args.settings)
+            for s in args.seeds]
     cfg = cfgs[0]
     train_folds(cfg)  # a bad --validation-fold fails before anything is recorded
-    name = cell_name(args.preset, args.method)
+    name = cell_name(args.preset, args.method, args.settings)
     root = run_root(args.runs, name, args.validation_fold)
     dirs = [root / f"seed{s}" for s in args.seeds]
     for d, c in zip(dirs, cfgs):
