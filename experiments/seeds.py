@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import re
 from pathlib import Path
 
 from experiments import common
@@ -76,8 +77,9 @@ def result_path(out: Path, preset: str, validation_fold: int | None) -> Path:
     return (out if validation_fold is None else out / "validation") / f"{preset}.json"
 
 
-def bar(preset: str) -> float:
-    return BAR.get(preset.split("+")[0], DEFAULT_BAR)
+def bar(name: str) -> float:
+    """The bar of a cell: its preset's, for a baseline's row (``P+METHOD``) or a candidate (``P~...``) too."""
+    return BAR.get(re.split(r"[+~]", name)[0], DEFAULT_BAR)
 
 
 def seed_record(adapted: dict, control: dict) -> dict:
