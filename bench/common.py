@@ -111,14 +111,14 @@ def demo_set(cfg, n_tasks: int):
     return demos.generate(make(cfg.data.family), dataclasses.replace(cfg.data, n_tasks=n_tasks))
 
 
-def start_state(learner, mesh=None):
+def start_state(learner, mesh=None, run_dir=None):
     """``train.py``'s starting state for ``learner.cfg`` as one seed, placed on ``mesh``: with
-    ``init_from``, theta (and with ``init_from_loss`` alpha and phi) from that run."""
+    ``init_from``, theta from that run; with ``warm_start``, from the stage trained in ``run_dir``."""
     from leafjax import sharding
-    from leafjax.trainer import initial_state
+    from leafjax.start import initial_state
     from leafjax.types import stack
 
-    return sharding.replicate(stack([initial_state(learner, learner.cfg)]), mesh)
+    return sharding.replicate(stack([initial_state(learner, learner.cfg, run_dir)]), mesh)
 
 
 def time_train_step(learner, train_set, mesh=None, repeats: int = 5) -> dict:

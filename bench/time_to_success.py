@@ -17,9 +17,8 @@ compiles in a thread beside the train step's first call (one evaluation of the f
 parameters, its result dropped), so its compile is mostly hidden in that step's time.  The
 run stops at the target, at the preset's iterations, or when ``--max-seconds`` have passed.
 An unknown preset is reported and skipped (exit 0).  ``--row KEY`` trains a table row's config instead of the preset's (the table
-whose preset it is: method, settings and theta source, e.g. ``--preset pick-gesture --row
-leaf-critic``, Table 2's pick row, which starts from seed 0 of the meta-imitation row's run under
-``results/runs``, so that run's training time is not in the figure).  Writes
+whose preset it is, e.g. ``--preset door-gesture --row leaf-l2``).  A warm-started preset
+(pick-gesture) trains its first stage inside the clock (``warm_start_s``), as train.py does.  Writes
 ``bench/results/time_to_success_<preset>[_<method> | _row-<key>][_seed<S>].json`` after every evaluation.
 
 The summary keeps the parts apart: ``startup_s`` (interpreter and imports), ``dataset_s`` (recording,
@@ -38,6 +37,7 @@ import dataclasses
 import json
 import os
 import shlex
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -52,8 +52,9 @@ from leafjax import dataset, evaluate, sharding
 from leafjax.dataset import dataset_name, dataset_path
 from leafjax.meta import Learner
 from leafjax.methods import get_method
-from leafjax.presets import PRESETS, get_preset
-from leafjax.trainer import fold_in_seeds, jit_train_step, training_set
+from leafjax.presets import PRESETS, get_preset, with_method
+from leafjax.start import warm_start_config, warm_start_dir
+from leafjax.trainer import fold_in_seeds, jit_train_step, train_seeds, training_set
 from tasks.registry import make
 
 
@@ -118,13 +119,20 @@ def train_until(cfg, args, clock: Clock, results: Results) -> dict:
     train_set = training_set(learner, cfg)
     success = heldout_success_fn(learner, dataset.load_fold(data["path"], cfg.heldout_fold, family), args.episodes)
     mesh = sharding.mesh_for(cfg)
+    stage_dir = Path(tempfile.mkdtemp(prefix="leafjax-tts-"))
+    if cfg.warm_start:  # the recipe's first stage, timed with the rest (trained as train.py does)
+        t = clock.wall
+        train_seeds(warm_start_config(cfg), [cfg.seed], [warm_start_dir(stage_dir)], quiet=True)
+        data["warm_start_s"] = clock.wall - t
+        print(f"warm-start stage ({cfg.warm_start} iterations) trained in {data['warm_start_s']:.1f} s", flush=True)
     step = jit_train_step(learner, train_set, mesh)
-    state = start_state(learner, mesh)
+    state = start_state(learner, mesh, stage_dir)
+    shutil.rmtree(stage_dir)
     # one evaluation of the first parameters, its result dropped, so that the evaluation compiles beside
     # the train step's first call (the slices are copies: the step donates the state)
     eval_compiled = in_background(success, jax.tree.map(lambda x: x[0], state.params))
     summary = {"startup_s": startup_s, "dataset_generated": data["dataset_generated"], "dataset_s": data["dataset_s"],
-               "record_compile": data["record_compile"], "reached": False, "stopped_by": "iterations",
+               "record_compile": data["record_compile"], "warm_start_s": data.get("warm_start_s"), "reached": False, "stopped_by": "iterations",
                "first_step_s": None}
     it, phases = -1, CompilePhases("train_step")
     for it in range(cfg.iterations):
@@ -168,12 +176,7 @@ def row_config(preset: str, key: str, iterations: int | None):
             keys = [r.key for r in table.rows]
             if key not in keys:
                 raise SystemExit(f"--row {key!r}: {table.name} has rows {', '.join(keys)}")
-            cfg = dataclasses.replace(cell_config(table, family, table.row(key), iterations), seed=0)
-            source = cfg.init_from.replace("{seed}", "0")
-            if source and not Path(source).is_dir():
-                raise SystemExit(f"--row {key!r} starts from {source}, which does not exist: train that row "
-                                 "first or copy its shipped checkpoints there")
-            return cfg
+            return dataclasses.replace(cell_config(table, family, table.row(key), iterations), seed=0)
     raise SystemExit(f"--row: no table trains preset {preset!r}")
 
 
@@ -242,7 +245,7 @@ def main(argv=None):
         cfg = row_config(args.preset, args.row, args.iterations) if args.row else get_preset(args.preset, args.iterations)
         cfg = dataclasses.replace(cfg, data_dir=args.data_dir or tmp)
         if args.method:
-            cfg = dataclasses.replace(cfg, method=get_method(args.method).name)
+            cfg = with_method(cfg, get_method(args.method).name)
         if args.seeds:
             cfg = dataclasses.replace(cfg, seed=args.seeds[0])
         results = Results(name, args.out, preset=args.preset, row=args.row, target=args.target, episodes=args.episodes,

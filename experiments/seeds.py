@@ -27,7 +27,7 @@ from experiments.table import config_fingerprint, read_train_record, train_recor
 from leafjax import progress
 from leafjax.config import Config
 from leafjax.evaluate import evaluate_runs_at_steps
-from leafjax.presets import get_preset
+from leafjax.presets import get_preset, with_method
 from leafjax.runs import run_config_changes
 from leafjax.trainer import train_folds
 
@@ -43,7 +43,7 @@ CONTROL_BAR = 0.40
 def seed_config(preset: str, seed: int, validation_fold: int | None, method: str | None = None) -> Config:
     """``get_preset(preset)`` with only ``seed`` changed (and the validation fold, for development; the
     method, for a baseline's row)."""
-    cfg = dataclasses.replace(get_preset(preset), seed=seed, method=method or get_preset(preset).method)
+    cfg = dataclasses.replace(with_method(get_preset(preset), method or get_preset(preset).method), seed=seed)
     return cfg if validation_fold is None else dataclasses.replace(cfg, validation_fold=validation_fold)
 
 

@@ -34,7 +34,7 @@ from leafjax import checkpoint, progress
 from leafjax.config import canonical_json, identity, to_dict
 from leafjax.methods import get_method
 from leafjax.plots import read_metrics, table_bars
-from leafjax.presets import get_preset
+from leafjax.presets import get_preset, with_method
 
 TRAIN_RECORD = "train.json"  # beside a cell's seed run dirs: the training's device and wall time
 
@@ -45,7 +45,6 @@ class Row:
     method: str
     paper: dict  # family -> the paper's success rate in % (families absent: not in the paper)
     flaw: str | None = None  # another flaw than the preset's (e.g. "mixed" demos)
-    init_from: dict = field(default_factory=dict)  # family -> the row (key) whose theta starts each seed
     config: dict = field(default_factory=dict)  # family -> Config fields of this cell over its preset's
     data: dict = field(default_factory=dict)  # family -> DataConfig fields of this cell over its preset's
     variant: str = ""  # names a second row of the same method and flaw (its config differs) in the key
@@ -69,13 +68,10 @@ class Table:
 def cell_config(table: Table, family: str, row: Row, iterations: int | None):
     """A cell's config: its family's preset, the row's method, fields and dataset fields over it;
     ``iterations`` (a smoke test's) over a row's own."""
-    cfg = dataclasses.replace(get_preset(table.presets[family]), method=row.method, **row.config.get(family, {}))
+    cfg = dataclasses.replace(with_method(get_preset(table.presets[family]), row.method), **row.config.get(family, {}))
     cfg = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, **row.data.get(family, {})))
     if iterations is not None:
         cfg = dataclasses.replace(cfg, iterations=iterations)
-    if family in row.init_from:  # seed s starts from seed s of that row's cell (trained first: rows go in order)
-        source = cell_root(table, family, table.row(row.init_from[family])) / "seed{seed}"
-        cfg = dataclasses.replace(cfg, init_from=str(source))
     return cfg if row.flaw is None else dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, flaw=row.flaw))
 
 
@@ -166,7 +162,7 @@ def eval_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterati
     reached = sorted({r["checkpoint_iteration"] for r in results if r["checkpoint_iteration"] is not None})
     return {"family": family, "row": row.label, "key": row.key, "method": row.method, "flaw": cfg.data.flaw,
             "policy": cfg.policy, "config": config_fingerprint(cfg), "stale": None,
-            "paper": row.paper.get(family, "-"), "init_from": row.init_from.get(family),
+            "paper": row.paper.get(family, "-"), "warm_start": cfg.warm_start or None,
             "device": " + ".join(record["devices"]), "eval_device": device(), "train_wall_s": train_wall(root, record),
             "iterations": cfg.iterations if get_method(cfg.method).meta_learned else None, "checkpoint_iterations": reached,
             "run_dirs": [str(d) for d in dirs], **aggregate(results)}
@@ -224,7 +220,7 @@ def write_table(table: Table, payload: dict, root: Path | None = None) -> None:
     families = list(table.presets)
     cells = sorted(payload["rows"], key=lambda r: (families.index(r["family"]), order.get(r.get("key", r["method"]), 99)))
     for r in cells:
-        init = f", θ from `{r['init_from']}`" if r.get("init_from") else ""
+        init = f", after {r['warm_start']} iterations of meta-imitation" if r.get("warm_start") else ""
         policy = f", {r['policy']} policy" if r.get("policy", "mlp") != "mlp" else ""
         stale = f" [{notes.setdefault(r['stale'], len(notes) + 1)}]" if r.get("stale") else ""
         lines.append(f"| {r['row']} (`{r['method']}`{policy}{init}){stale} | {r['family']} | {r.get('flaw', '')} | {r['paper']} | "

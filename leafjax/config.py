@@ -79,17 +79,12 @@ class Config:
     """observation indices hidden from the policy (zeroed), e.g. for masked-state ablations"""
 
     init_from: str = ""
-    """a run directory whose latest theta starts this run (e.g. a meta-imitation run, which the
-    paper found shortens meta-training on picking); alpha and phi start fresh unless
-    ``init_from_loss``, the optimiser always.
-    ``{seed}`` in it is replaced by the run's seed (one source run per seed)"""
-    init_from_loss: bool = False
-    """with ``init_from``, take the source run's inner rates alpha and adaptation loss phi too, so that
-    the first iterations adapt as the source did: the same loss's phi, or a meta-imitation run's
-    linear loss as the base of leaf-critic's Q or leaf-metric's residual (``--critic-base linear``)"""
-    init_from_log_std: bool = True
-    """with ``init_from``, take the source run's policy log-std too; off (``--no-init-from-log-std``), the
-    log-std starts at ``init_log_std`` and only the mean's weights come from the source"""
+    """a run directory whose latest theta (log-std included) starts this run; alpha, phi and the
+    optimiser start fresh.  ``{seed}`` in it is replaced by the run's seed (one source run per seed)"""
+    warm_start: int = 0
+    """iterations of meta-imitation trained first, into the run dir's ``warm_start/``; its theta (at this
+    run's ``init_log_std``), alpha and linear loss (the base of leaf-critic's or leaf-metric's) start the
+    run (0: none; leafjax/start.py)"""
 
     # inner loop (the learned imitation procedure)
     inner_steps: int = 4
@@ -106,10 +101,6 @@ class Config:
     """drop second-order terms of the meta-gradient (ablation only)"""
     loss_hidden: int = 64
     """hidden width of the learned adaptation loss (metric, critic and their linear-based kinds)"""
-    critic_base: str = "l2"
-    """the fixed part of leaf-critic's Q_phi or of leaf-metric's residual f_phi: l2 (|mu - a*|^2, resp.
-    mu - a*, so the loss starts as behaviour cloning) or linear (DAML's linear loss |W [mu, s*] + b|^2,
-    resp. W [mu, s*] + b, its W and b learned with the rest); other methods take l2 only"""
 
     # outer loop (PPO on the adapted policy)
     tasks_per_batch: int = 20
@@ -175,7 +166,9 @@ def to_dict(cfg: Config) -> dict[str, Any]:
 # Fields added after datasets were named and table cells fingerprinted, at the value that leaves a
 # dataset or a run as it was before: identities leave them out there, so no old name or cell changes.
 ADDED_DATA_FIELDS = {"expert_speed": 1.0, "bias_seed": None, "expert_gain": 1.0}
-ADDED_FIELDS = {"validation_fold": None, "door_progress_cap": 1.0}
+ADDED_FIELDS = {"validation_fold": None, "door_progress_cap": 1.0, "warm_start": 0}
+# Fields removed since, at the value older config.json files hold (any other value cannot be loaded).
+REMOVED_FIELDS = {"critic_base": "l2", "init_from_loss": False, "init_from_log_std": True}
 
 
 def _without_added(d: dict[str, Any], added: dict[str, Any]) -> dict[str, Any]:
@@ -195,6 +188,9 @@ def identity(cfg: Config) -> dict[str, Any]:
 def from_dict(d: dict[str, Any]) -> Config:
     """Rebuilds a Config written by :func:`to_dict`; unknown keys are an error."""
     d = dict(d)
+    for name, old in REMOVED_FIELDS.items():
+        if name in d and d.pop(name) != old:
+            raise ValueError(f"config field {name!r} was removed; this config sets it to a value no run takes now")
     data = DataConfig(**d.pop("data"))
     d["hidden"] = tuple(d["hidden"])
     d["mask_obs"] = tuple(d.get("mask_obs", ()))

@@ -37,27 +37,16 @@ def policy_layout(cfg: Config, family: TaskFamily):
     return family.slot_layout
 
 
-# (method's loss, base) -> the loss with that base, for the learned losses whose fixed part can be chosen
-BASED_LOSSES = {
-    ("critic", "l2"): "critic",
-    ("critic", "linear"): "critic-linear",
-    ("metric", "l2"): "metric",
-    ("metric", "linear"): "metric-linear",
-}
-CRITIC_BASES = sorted({base for _, base in BASED_LOSSES})
+# A learned loss with a linear base: DAML's linear loss plus the learned part, so that it starts as
+# meta-imitation's (a warm-started run takes that stage's linear loss as its base, leafjax.start).
+LINEAR_BASED = {"critic": "critic-linear", "metric": "metric-linear"}
 
 
 def loss_name(method: Method, cfg: Config) -> str:
     """The adaptation loss of ``method`` under ``cfg`` (a key of LOSSES): leaf-critic's and leaf-metric's
-    by their base (``cfg.critic_base``)."""
-    check_name("critic base", cfg.critic_base, CRITIC_BASES)
+    on a linear base when the run is warm-started (``cfg.warm_start``)."""
     loss = method.loss or "l2"
-    if (loss, cfg.critic_base) in BASED_LOSSES:
-        return BASED_LOSSES[loss, cfg.critic_base]
-    if cfg.critic_base != "l2":
-        raise ConfigError(f"--critic-base {cfg.critic_base}: only leaf-critic and leaf-metric have a base to choose "
-                       f"(method {method.name})")
-    return loss
+    return LINEAR_BASED[loss] if cfg.warm_start and loss in LINEAR_BASED else loss
 
 
 def family_of(cfg: Config) -> TaskFamily:

@@ -7,7 +7,8 @@ import sys
 
 from leafjax.config import Config, DataConfig
 from leafjax.demos import FLAWS
-from leafjax.methods import METHODS
+from leafjax.methods import METHODS, get_method
+from leafjax.start import warm_start_config
 from tasks.registry import FAMILIES, check_name
 
 # CPU-friendly PPO settings for the 2D families: fewer envs and meta-updates per rollout batch than
@@ -87,8 +88,12 @@ PRESETS: dict[str, tuple[Config, str]] = {
         Config(data=DataConfig(family="door", flaw="mixed"), method="leaf-critic", **_GPU_3D, **_DOOR),
         "Table 2, door: LeaF (critic) from mixed demos (each perfect/biased/noisy/truncated/gesture)",
     ),
+    # Two stages in one run dir: from scratch no pick rollout ever grasped a box, so PPO had nothing to
+    # reinforce; 100 iterations of meta-imitation first, then LeaF from its whole procedure, fine-tuned at a
+    # thirtieth of the meta lr and a policy std of 0.05 (docs/experiment-log.md, "Pick").
     "pick-gesture": (
-        Config(data=DataConfig(family="pick", flaw="gesture"), method="leaf-metric", **_GPU_3D),
+        Config(data=DataConfig(family="pick", flaw="gesture"), method="leaf-metric", warm_start=100, meta_lr=3e-4,
+               init_log_std=-3.0, **_GPU_3D),
         "Table 2, pick: LeaF from demos that hover 5 cm above the goal box",
     ),
     "mixed-mixed": (
@@ -113,6 +118,15 @@ def get_preset(name: str, iterations: int | None = None) -> Config:
     check_name("preset", name, PRESETS)
     cfg = PRESETS[name][0]
     return cfg if iterations is None else dataclasses.replace(cfg, iterations=iterations)
+
+
+def with_method(cfg: Config, method: str) -> Config:
+    """A preset's row of another method (a table's baseline): the same data and settings.  A warm-started
+    preset's other methods train from scratch, at its first stage's settings, unless they take a warm
+    start too (leaf-critic, leaf-metric)."""
+    if cfg.warm_start and get_method(method).loss not in ("critic", "metric"):
+        cfg = dataclasses.replace(warm_start_config(cfg), iterations=cfg.iterations)
+    return dataclasses.replace(cfg, method=method)
 
 
 def table() -> str:

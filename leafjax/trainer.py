@@ -12,7 +12,6 @@ import time
 from pathlib import Path
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from leafjax import checkpoint, health, plots, progress, runlock, sharding
@@ -20,9 +19,9 @@ from leafjax.config import Config
 from leafjax.dataset import N_FOLDS, dataset_path, has_perfect_demos, load_folds
 from leafjax.errors import ConfigError, DemoError
 from leafjax.logs import TensorBoardLog
-from leafjax.meta import Learner, family_of, loss_name, select_region
-from leafjax.methods import get_method
-from leafjax.runs import require_run_dir, run_config_changes, run_params
+from leafjax.meta import Learner, family_of, select_region
+from leafjax.runs import run_config_changes
+from leafjax.start import check_stage_dir, check_warm_start, initial_state, warm_start_config, warm_start_dir
 from leafjax.types import DemoSet, stack, unstack
 
 
@@ -76,61 +75,6 @@ class MetricsLog:
         tmp.replace(self.path)
 
 
-def init_source(cfg: Config) -> Path:
-    """The run directory ``cfg.init_from`` names for this seed (``{seed}`` replaced)."""
-    return Path(cfg.init_from.replace("{seed}", str(cfg.seed)))
-
-
-def same_shapes(a, b) -> bool:
-    """Whether two pytrees have the same structure and leaf shapes."""
-    return jax.tree.map(jnp.shape, a) == jax.tree.map(jnp.shape, b)
-
-
-def source_phi(source: Path, source_loss: str, loss: str, theirs, phi):
-    """This run's starting phi from the source run's (``theirs``): the same loss's, or a linear loss as
-    the base of a ``critic-linear`` Q or a ``metric-linear`` residual (its MLP keeps its fresh init, whose
-    output is 0)."""
-    if source_loss == loss:
-        return theirs
-    if source_loss == "linear" and "linear" in phi:  # this loss has a linear base (losses.with_linear_base)
-        return {**phi, "linear": theirs}
-    hint = (" (leaf-critic and leaf-metric take a meta-imitation run's linear loss with --critic-base linear)"
-            if source_loss == "linear" else "")
-    raise ConfigError(f"--init-from-loss: {source}'s adaptation loss ({source_loss}) cannot start this run's ({loss}){hint}")
-
-
-def initial_state(learner: Learner, cfg: Config):
-    """A fresh state; with ``cfg.init_from`` its theta is that run's (same policy shape required), the
-    log-std included unless ``cfg.init_from_log_std`` is off, and with ``cfg.init_from_loss`` its alpha
-    and phi too."""
-    state = learner.init_state(cfg.seed)
-    if cfg.init_from_loss and not cfg.init_from:
-        raise ConfigError("--init-from-loss needs --init-from RUN, the run whose alpha and loss start this one")
-    if not cfg.init_from:
-        return state
-    source = init_source(cfg)
-    require_run_dir(source, "--init-from names no run directory")
-    source_cfg, src = run_params(source)
-    theta = src.theta
-    if not same_shapes(theta, state.params.theta):
-        raise ConfigError(f"{source}: its policy does not match this run's (policy={cfg.policy}, hidden={cfg.hidden}, "
-                       f"{learner.family.name} observation/action sizes); --init-from needs the same policy shape")
-    if not cfg.init_from_log_std:
-        theta = {**theta, "log_std": state.params.theta["log_std"]}
-    params = state.params.replace(theta=theta)
-    if cfg.init_from_loss:
-        if not same_shapes(src.alpha, params.alpha):
-            raise ConfigError(f"--init-from-loss: {source} learned alpha for {source_cfg.inner_steps} inner steps, "
-                           f"this run takes {cfg.inner_steps}")
-        phi = source_phi(source, loss_name(get_method(source_cfg.method), source_cfg), loss_name(learner.method, cfg),
-                         src.phi, params.phi)
-        if not same_shapes(phi, params.phi):
-            raise ConfigError(f"--init-from-loss: {source}'s adaptation loss has other shapes than this run's "
-                           f"(loss_hidden={cfg.loss_hidden})")
-        params = params.replace(alpha=src.alpha, phi=phi)
-    return state.replace(params=params, opt_state=learner.optimizer.init(params))
-
-
 @jax.jit
 def fold_in_seeds(keys: jax.Array, i) -> jax.Array:
     """Iteration ``i``'s key of every seed, ``[S] -> [S]``; jitted, as eager vmap(fold_in) costs ~1 ms
@@ -157,9 +101,9 @@ def jit_train_step(learner: Learner, train_set: DemoSet, mesh=None):
     return lambda state, keys: jitted(state, keys, train_set)
 
 
-def restore_seeds(learner: Learner, cfgs: list[Config], mgrs):
+def restore_seeds(learner: Learner, cfgs: list[Config], run_dirs: list[Path], mgrs):
     """Each seed's state at the newest step that every seed has (fresh states if none)."""
-    fresh = [initial_state(learner, c) for c in cfgs]
+    fresh = [initial_state(learner, c, d) for c, d in zip(cfgs, run_dirs)]
     latest = [checkpoint.restore_latest(m, f) for m, f in zip(mgrs, fresh)]
     if any(step is None for _, step in latest):
         return fresh, 0
@@ -201,11 +145,28 @@ def train_seeds(cfg: Config, seeds: list[int], run_dirs: list, quiet: bool = Fal
         if checkpoint.params_path(d).exists():
             raise ConfigError(f"{d} is a shipped run (parameters only, no optimiser state): it cannot be resumed; "
                               "train into a new --run-dir")
+    check_warm_start(cfg)
     family = family_of(cfg)
     learner = Learner(cfg, family)
     train_set = training_set(learner, cfg)  # loaded and validated before anything is written
+    if cfg.warm_start:
+        train_warm_start(cfg, seeds, run_dirs, quiet)
     with runlock.locked(run_dirs):  # a second training of a dir in use stops here, before writing into it
         return train_locked(learner, train_set, cfgs, run_dirs, quiet)
+
+
+def train_warm_start(cfg: Config, seeds: list[int], run_dirs: list[Path], quiet: bool) -> None:
+    """The first stage of a warm-started run: meta-imitation into each run dir's ``warm_start/``
+    (resumed; nothing to do once it has its iterations)."""
+    stage = warm_start_config(cfg)
+    stage_dirs = [warm_start_dir(d) for d in run_dirs]
+    for c, d in zip(seeds, stage_dirs):
+        check_stage_dir(d, dataclasses.replace(stage, seed=c))
+    if not quiet:
+        print(f"stage 1 of 2: {stage.method}, {stage.iterations} iterations, into {', '.join(map(str, stage_dirs))}")
+    train_seeds(stage, seeds, stage_dirs, quiet)
+    if not quiet:
+        print(f"stage 2 of 2: {cfg.method} from it")
 
 
 def train_locked(learner: Learner, train_set: DemoSet, cfgs: list[Config], run_dirs: list[Path],
@@ -220,7 +181,7 @@ def train_locked(learner: Learner, train_set: DemoSet, cfgs: list[Config], run_d
             print(f"{cfg.method} has no meta-training: eval.py trains it on each task's demos")
         return [{} for _ in seeds]
     mgrs = [checkpoint.manager(d, cfg.keep_checkpoints) for d in run_dirs]
-    states, start = restore_seeds(learner, cfgs, mgrs)
+    states, start = restore_seeds(learner, cfgs, run_dirs, mgrs)
     for mgr in mgrs:
         checkpoint.set_aside_newer(mgr, start)
     if start:  # said even with --quiet: a resumed run must never pass for a fresh one

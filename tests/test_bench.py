@@ -91,10 +91,10 @@ def test_process_age_counts_from_the_process_start():
     assert time_to_success.process_age_s(child.pid) == 0.0  # gone: no /proc entry
 
 
-def test_time_to_success_row_config_is_the_tables(tmp_path, monkeypatch):
-    """--row takes the row's settings and theta source from the table that trains the preset."""
-    import experiments.table as table
+def test_time_to_success_row_config_is_the_tables():
+    """--row takes the row's settings from the table that trains the preset."""
     from experiments.table2 import TABLE2
+    from leafjax.presets import get_preset
     cfg = time_to_success.row_config("door-gesture", "leaf-critic+mixed", 5)
     assert (cfg.method, cfg.iterations, cfg.seed, cfg.init_from) == ("leaf-critic", 5, 0, "")
     assert cfg.data.flaw == TABLE2.row("leaf-critic+mixed").flaw == "mixed"
@@ -102,12 +102,8 @@ def test_time_to_success_row_config_is_the_tables(tmp_path, monkeypatch):
         time_to_success.row_config("door-gesture", "no-such-row", 5)
     with pytest.raises(SystemExit, match="no table trains"):
         time_to_success.row_config("tiny", "leaf-critic", 5)
-    monkeypatch.setattr(table, "RESULTS", tmp_path)
-    with pytest.raises(SystemExit, match="does not exist"):  # pick's LeaF rows start from meta-imitation's run
-        time_to_success.row_config("pick-gesture", "leaf-critic", 5)
-    (tmp_path / "runs/table2/pick/meta-imitation/seed0").mkdir(parents=True)
-    cfg = time_to_success.row_config("pick-gesture", "leaf-critic", 5)
-    assert cfg.init_from == str(tmp_path / "runs/table2/pick/meta-imitation/seed{seed}") and cfg.init_from_loss
+    cfg = time_to_success.row_config("pick-gesture", "leaf-critic", 5)  # pick's LeaF rows: the preset's warm start
+    assert (cfg.method, cfg.warm_start, cfg.init_from) == ("leaf-critic", get_preset("pick-gesture").warm_start, "")
 
 
 def test_time_to_success_counts_190_of_200_as_095(monkeypatch):

@@ -11,7 +11,7 @@ import pytest
 from experiments import common, ship, table
 from experiments.table import Row, Table
 from leafjax import checkpoint
-from leafjax.config import to_dict
+from leafjax.config import Config, to_dict
 from leafjax.evaluate import evaluate_runs
 from leafjax.presets import get_preset
 
@@ -125,14 +125,16 @@ def test_data_stage_records_the_cells_datasets_and_trains_nothing(tmp_path, monk
     assert not (tmp_path / "results").exists()  # nothing trained, no table
 
 
-def test_pick_meta_imitation_row_is_its_100_iterations_and_a_smoke_test_overrides_it():
-    """Pick's θ source trained 100 iterations (its LeaF rows start from those); door's the preset's."""
+def test_pick_rows_are_the_preset_and_its_baselines_train_from_scratch():
+    """Pick's LeaF rows are the warm-started preset; its other rows train from scratch at the first
+    stage's settings (presets.with_method); --iterations (smoke tests) over every row's."""
     from experiments.table2 import TABLE2
 
-    row = TABLE2.row("meta-imitation")
-    assert table.cell_config(TABLE2, "pick", row, None).iterations == 100
-    assert table.cell_config(TABLE2, "door", row, None).iterations == get_preset("door-gesture").iterations
-    assert table.cell_config(TABLE2, "pick", row, 3).iterations == 3  # --iterations (smoke tests) over the row's
+    pick = get_preset("pick-gesture")
+    assert table.cell_config(TABLE2, "pick", TABLE2.row("leaf-metric"), None) == pick
+    mi = table.cell_config(TABLE2, "pick", TABLE2.row("meta-imitation"), None)
+    assert (mi.warm_start, mi.iterations, mi.meta_lr) == (0, pick.iterations, Config().meta_lr)
+    assert table.cell_config(TABLE2, "pick", TABLE2.row("leaf-critic"), 3).iterations == 3
 
 
 def test_table2_has_the_papers_rows_and_door_mixed_is_its_preset():
@@ -166,7 +168,7 @@ def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch)
     assert table.config_fingerprint(dataclasses.replace(cfg, seed=3)) == cell["config"]  # seeds share a definition
     # a field added later leaves the hash as it was at its neutral value, and changes it otherwise
     before = {k: v for k, v in to_dict(dataclasses.replace(cfg, seed=0)).items()
-              if k not in ("validation_fold", "door_progress_cap")}
+              if k not in ("validation_fold", "door_progress_cap", "warm_start")}
     before["data"] = {k: v for k, v in before["data"].items() if k not in ("expert_speed", "bias_seed", "expert_gain")}
     assert cell["config"] == hashlib.sha256(json.dumps(before, indent=2, sort_keys=True).encode()).hexdigest()[:12]
     assert table.config_fingerprint(dataclasses.replace(cfg, validation_fold=0)) != cell["config"]
