@@ -24,12 +24,20 @@ from collections.abc import Callable
 from typing import Any
 
 import jax
+import mujoco
 from brax.envs.base import State
 from mujoco import mjx
 
 from tasks.base import Task, TaskFamily
 
 PlaygroundEnv = Any  # a mujoco_playground MjxEnv
+
+# Compatibility: playground 0.2.0's Reacher model builder picks ``spec.body`` or ``spec.find_body`` by comparing
+# version strings ("3.17.0" >= "3.3.0" is False), so on mujoco 3.17, which dropped ``MjSpec.find_body``, it calls
+# the missing method and ReacherEasy/ReacherHard fail to load.  ``MjSpec.body(name)`` is its replacement: alias it,
+# only where the attribute is missing.
+if not hasattr(mujoco.MjSpec, "find_body"):
+    mujoco.MjSpec.find_body = mujoco.MjSpec.body
 
 
 def _env_observation(env: PlaygroundEnv, data: mjx.Data, task: Task) -> jax.Array:
