@@ -35,12 +35,11 @@ import jax.numpy as jnp
 from flax import struct
 from mujoco_playground import dm_control_suite
 
-from experiments.common import RESULTS, aggregate, device
-from experiments.seeds import CONTROL_BAR, seed_record
-from experiments.table import read_train_record, train_recorded, train_wall
+from experiments import seeds
+from experiments.common import RESULTS
+from experiments.table import train_recorded
 from leafjax import progress
 from leafjax.config import Config, DataConfig
-from leafjax.evaluate import evaluate_runs_at_steps
 from tasks.playground import PlaygroundFamily
 from tasks.reacher import LINK_LENGTH, _wrap, inverse_kinematics
 
@@ -54,7 +53,7 @@ CTRL_DT = 0.04  # s: 8 of the suite's 5 ms physics steps per action (its own def
 # the joint's inertia (wrist about 2.3e-4 kg m^2) must stay well under 2, or the PD loop rings; with 0.5 at both
 # joints it did (a 2-4 cm limit cycle, a third of the tasks in).  These settle by step ~20 (docs/playground.md).
 EXPERT_KP, EXPERT_KD = (1.5, 0.8), (0.15, 0.07)
-BAR = 0.90  # issue #64's held-out success for each seed
+NAME = "playground_reacher"  # its cell's name in results (experiments.seeds.BAR holds its bar, 0.90)
 
 # The proposed run (docs/playground.md): reacher-biased's dataset and method (a 10 cm bias; the arm and the
 # target annulus are our reacher's size, so the offset is the same fraction of the reach) and its PPO
@@ -138,23 +137,6 @@ def reacher_hard_smoke() -> PlaygroundFamily:
     return reacher_hard(horizon=5)
 
 
-def evaluate(cfg: Config, dirs: list[Path], episodes: int, root: Path) -> dict:
-    """Each seed on the held-out fold, adapted and with no inner step (the control), in one program."""
-    adapted, control = evaluate_runs_at_steps(dirs, [None, 0], episodes=episodes, log=lambda *_: None)
-    seeds = [seed_record(a, c) for a, c in zip(adapted, control)]
-    record = read_train_record(root)
-    return {
-        "family": cfg.data.family, "fold": cfg.heldout_fold, "iterations": cfg.iterations, "seeds": seeds,
-        "summary": aggregate(seeds),
-        "control_summary": aggregate([s["control"] | {"episodes": s["episodes"]} for s in seeds]),
-        "bar": BAR, "control_bar": CONTROL_BAR,
-        "passes": all(s["success_rate"] >= BAR and s["control"]["success_rate"] <= CONTROL_BAR for s in seeds),
-        "train_devices": (record or {}).get("devices", []),
-        "train_wall_s": round(train_wall(root, record), 1) if record else None,
-        "eval_device": device(),
-    }
-
-
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m examples.playground_reacher", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -171,7 +153,7 @@ def main(argv=None) -> int:
     if args.stage == "train":
         train_recorded(cfg, args.seeds, args.runs, quiet=args.quiet)
         return 0
-    result = evaluate(cfg, [args.runs / f"seed{s}" for s in args.seeds], args.episodes, args.runs)
+    result = seeds.evaluate(NAME, [args.runs / f"seed{s}" for s in args.seeds], cfg, args.episodes, args.runs)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps({k: result[k] for k in ("summary", "control_summary", "passes", "train_wall_s")}))

@@ -32,8 +32,9 @@ from leafjax.runs import run_config_changes
 from leafjax.trainer import train_folds
 
 # The bar each cell's every seed must reach (issue #60; the paper's figure less sampling slack):
-# 0.95, but 0.90 where the paper itself reports 90 (reacher) or gives no figure (the mixed scene).
-BAR = {"reacher-biased": 0.90, "mixed-mixed": 0.90}
+# 0.95, but 0.90 where the paper itself reports 90 (reacher) or gives no figure (the mixed scene, and
+# the Playground example of issue #64).
+BAR = {"reacher-biased": 0.90, "mixed-mixed": 0.90, "playground_reacher": 0.90}
 DEFAULT_BAR = 0.95
 # The unadapted theta must not do the task by itself: at most this success with no inner step
 # (a random one of three doors or boxes is 1/3).
