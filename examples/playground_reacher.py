@@ -36,8 +36,8 @@ from flax import struct
 from mujoco_playground import dm_control_suite
 
 from experiments import seeds
+from experiments.cells import train_recorded
 from experiments.common import RESULTS
-from experiments.table import train_recorded
 from leafjax import progress
 from leafjax.config import Config, DataConfig
 from tasks.playground import PlaygroundFamily

@@ -19,8 +19,8 @@ import dataclasses
 import json
 from pathlib import Path
 
+from experiments.cells import read_train_record, train_recorded, train_wall
 from experiments.common import RESULTS, aggregate, device, evaluate_seeds, fmt_rate, seed_dirs
-from experiments.table import read_train_record, train_recorded, train_wall
 from leafjax import progress
 from leafjax.cli import BadInput, parse_with_preset, run_main
 from leafjax.config import to_dict

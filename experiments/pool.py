@@ -7,10 +7,10 @@ and row, a sweep's by point and method), each replicate's figure and the pooled 
 where every replicate measured it, under the same config (a table cell's fingerprint); the replicates'
 seeds must not overlap.
 
-``python -m experiments.pool --merge NAME OUT JSON [JSON ...]`` first joins the cells of one replicate
-that came back in pieces (several accelerator calls, or a sweep's points added later; the same seeds)
-into ``OUT/NAME.json`` / ``.md`` / ``.png`` (a sweep's ``.csv`` too); a later piece's cell replaces an
-earlier one's.
+``python -m experiments.pool --merge NAME OUT JSON [JSON ...]`` first joins the points of one sweep's
+replicate that came back in pieces (several accelerator calls, or points added later; the same seeds)
+into ``OUT/NAME.json`` / ``.md`` / ``.png`` / ``.csv``; a later piece's point replaces an earlier one's.
+(A table is rebuilt from its cells' results/seeds files instead: ``experiments.tableN --stage render``.)
 """
 
 from __future__ import annotations
@@ -21,7 +21,6 @@ from pathlib import Path
 
 from experiments.common import aggregate, fmt_rate, write
 from experiments.sweep import write_sweep
-from experiments.table import write_table
 from experiments.table1 import TABLE1
 from experiments.table2 import TABLE2
 from leafjax.cli import BadInput, run_main
@@ -95,11 +94,10 @@ def merge(name: str, out: Path, paths: list[Path]) -> dict:
         raise BadInput(f"{name}: pieces with other seeds or episodes cannot join one replicate")
     cells = {cell_key(c): c for p in pieces for c in p["rows"]}
     if name in TABLES:
-        payload = {**pieces[0], "rows": list(cells.values())}
-        write_table(TABLES[name], payload, out)
-        return payload
+        raise BadInput(f"--merge {name}: a table is rebuilt from its cells' results/seeds files "
+                       f"(python -m experiments.{name} --stage render), not merged")
     if any("xlabel" not in p for p in pieces):
-        raise BadInput(f"--merge {name}: neither a table ({', '.join(TABLES)}) nor a sweep (a JSON with 'xlabel')")
+        raise BadInput(f"--merge {name}: not a sweep (a JSON with 'xlabel')")
     rows = list(cells.values())  # in the pieces' order: the points of the first, then those a later one adds
     names = list(dict.fromkeys(p["device"] for p in pieces))
     payload = {**pieces[0], "device": " + ".join(names), "rows": rows}

@@ -22,8 +22,8 @@ import re
 from pathlib import Path
 
 from experiments import common
+from experiments.cells import config_fingerprint, read_train_record, train_recorded, train_wall
 from experiments.common import aggregate, device, record_dataset
-from experiments.table import config_fingerprint, read_train_record, train_recorded, train_wall
 from leafjax import progress
 from leafjax.config import Config
 from leafjax.evaluate import evaluate_runs_at_steps
@@ -39,6 +39,7 @@ DEFAULT_BAR = 0.95
 # The unadapted theta must not do the task by itself: at most this success with no inner step
 # (a random one of three doors or boxes is 1/3).
 CONTROL_BAR = 0.40
+RUNS = Path("results/runs/recipes")
 
 
 def seed_config(preset: str, seed: int, validation_fold: int | None, method: str | None = None) -> Config:
@@ -165,39 +166,53 @@ def parser() -> argparse.ArgumentParser:
                    help="a development candidate's setting (with --validation-fold only; repeatable)")
     p.add_argument("--stage", choices=["all", "data", "train", "eval"], default="all")
     p.add_argument("--episodes", type=int, default=200)
-    p.add_argument("--runs", type=Path, default=Path("results/runs/recipes"), help="where the run dirs go")
+    p.add_argument("--runs", type=Path, default=None, help=f"where the run dirs go (default {RUNS})")
     p.add_argument("--out", type=Path, default=None, help="where the JSON goes (default results/seeds)")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     return p
 
 
-def main(argv=None) -> int:
-    args = parser().parse_args(argv)
-    progress.set_quiet(args.quiet)
-    out = args.out or common.RESULTS / "seeds"
-    if args.settings and args.validation_fold is None:
+def run_cell(preset: str, method: str | None = None, seeds=(100, 101, 102, 103, 104), validation_fold=None,
+             stage: str = "all", episodes: int = 200, runs: Path | None = None, out: Path | None = None,
+             settings: list[str] = (), quiet: bool = False) -> Path | None:
+    """Trains (``stage`` train), evaluates (eval) or both (all) one cell's seeds, or records its dataset
+    (data); returns the result's path once evaluated."""
+    if settings and validation_fold is None:
         raise SystemExit("--set makes a development candidate: it is scored on --validation-fold, never the held-out "
                          "fold (a preset adopts it before its fresh seeds train)")
-    cfgs = [with_settings(seed_config(args.preset, s, args.validation_fold, args.method), args.settings)
-            for s in args.seeds]
+    out, runs = out or common.RESULTS / "seeds", runs or RUNS
+    cfgs = [with_settings(seed_config(preset, s, validation_fold, method), settings) for s in seeds]
     cfg = cfgs[0]
     train_folds(cfg)  # a bad --validation-fold fails before anything is recorded
-    name = cell_name(args.preset, args.method, args.settings)
-    root = run_root(args.runs, name, args.validation_fold)
-    dirs = [root / f"seed{s}" for s in args.seeds]
+    name = cell_name(preset, method, settings)
+    root = run_root(runs, name, validation_fold)
+    dirs = [root / f"seed{s}" for s in seeds]
     for d, c in zip(dirs, cfgs):
         diff = run_config_changes(d, c, ignore=())
         if diff:
             raise SystemExit(f"{d} holds a run with another config ({', '.join(diff)}): not this preset's seed")
-    if args.stage == "data":
+    if stage == "data":
         print(record_dataset(cfg))
-        return 0
-    if args.stage in ("all", "train"):
-        train_recorded(cfg, args.seeds, root, quiet=args.quiet)
-    if args.stage in ("all", "eval"):
-        result = evaluate(name, dirs, cfg, args.episodes, root)
-        path = result_path(out, name, args.validation_fold)
-        write_result(path, result)
+        return None
+    if stage in ("all", "train"):
+        train_recorded(cfg, list(seeds), root, quiet=quiet)
+    if stage not in ("all", "eval"):
+        return None
+    record = read_train_record(root)
+    missing = sorted(set(seeds) - set(record["seeds"] if record else []))
+    if missing:
+        raise SystemExit(f"{root}: seeds {missing} not trained (run --stage train first)")
+    path = result_path(out, name, validation_fold)
+    write_result(path, evaluate(name, dirs, cfg, episodes, root))
+    return path
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    progress.set_quiet(args.quiet)
+    path = run_cell(args.preset, args.method, args.seeds, args.validation_fold, args.stage, args.episodes, args.runs,
+                    args.out, args.settings, args.quiet)
+    if path is not None:
         print((path.parent / "summary.md").read_text())
     return 0
 

@@ -1,42 +1,28 @@
-"""A paper table: every row (a method, optionally with another flaw) x every family, >= 3 seeds.
+"""A paper table: one row per row of the paper's table, each cell a preset's row under the protocol.
 
-Each cell trains its method from the family's preset (seeds as a vmapped axis), evaluates each
-seed on the held-out fold and appends a row to ``results/NAME.md`` / ``.json`` (and redraws the
-bar chart ``results/NAME.png``, :func:`leafjax.plots.table_bars`) as soon as it is measured, so an
-interrupted run keeps what it measured and a rerun of some cells keeps the rest.
-Run dirs go under ``results/runs/NAME/FAMILY/ROW`` (so ``eval.py`` can re-check any of them).
-``--stage train`` only trains (resuming, e.g. across 10-minute accelerator calls) and ``--stage
-eval`` only evaluates what was trained and writes the table, so the two can run on different machines;
-``--stage data`` only records the cells' datasets (on a CPU, say, to pack and carry to the GPU).
+Each cell is a preset (its family's, or the row's own) trained by ``experiments.seeds``: fresh seeds
+100-104 on folds 0-3, each scored once on held-out fold 4 with the ``--inner-steps 0`` control beside
+it, into ``results/seeds/CELL.json`` (CELL the preset, or ``P+METHOD`` for a baseline's row).  The table
+(``results/NAME.md`` / ``.json`` and the bar chart ``results/NAME.png``) is rebuilt from those files:
+``--stage train`` trains the cells (resuming, e.g. across 10-minute accelerator calls), ``--stage eval``
+scores what was trained, ``--stage render`` only rebuilds the table, ``--stage data`` only records the
+cells' datasets.  A cell whose file was scored under another definition than its row's now is marked.
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
-import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from experiments.common import (
-    RESULTS,
-    aggregate,
-    device,
-    evaluate_seeds,
-    fmt_rate,
-    record_dataset,
-    seed_dirs,
-    train_method,
-    write,
-)
-from leafjax import checkpoint, progress
-from leafjax.config import canonical_json, identity, to_dict
-from leafjax.methods import get_method
-from leafjax.plots import read_metrics, table_bars
+from experiments import seeds as protocol
+from experiments.cells import config_fingerprint
+from experiments.common import RESULTS, fmt_rate, write
+from leafjax import progress
+from leafjax.plots import table_bars
 from leafjax.presets import get_preset, with_method
-
-TRAIN_RECORD = "train.json"  # beside a cell's seed run dirs: the training's device and wall time
 
 
 @dataclass(frozen=True)
@@ -44,14 +30,11 @@ class Row:
     label: str
     method: str
     paper: dict  # family -> the paper's success rate in % (families absent: not in the paper)
-    flaw: str | None = None  # another flaw than the preset's (e.g. "mixed" demos)
-    config: dict = field(default_factory=dict)  # family -> Config fields of this cell over its preset's
-    data: dict = field(default_factory=dict)  # family -> DataConfig fields of this cell over its preset's
-    variant: str = ""  # names a second row of the same method and flaw (its config differs) in the key
+    presets: dict = field(default_factory=dict)  # family -> the row's own preset (e.g. door-mixed), else the table's
 
     @property
     def key(self) -> str:
-        return "+".join([self.method] + [part for part in (self.flaw, self.variant) if part])
+        return self.method if not self.presets else f"{self.method}+{'+'.join(sorted(set(self.presets.values())))}"
 
 
 @dataclass(frozen=True)
@@ -65,209 +48,91 @@ class Table:
         return {r.key: r for r in self.rows}[key]
 
 
-def cell_config(table: Table, family: str, row: Row, iterations: int | None):
-    """A cell's config: its family's preset, the row's method, fields and dataset fields over it;
-    ``iterations`` (a smoke test's) over a row's own."""
-    cfg = dataclasses.replace(with_method(get_preset(table.presets[family]), row.method), **row.config.get(family, {}))
-    cfg = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, **row.data.get(family, {})))
-    if iterations is not None:
-        cfg = dataclasses.replace(cfg, iterations=iterations)
-    return cfg if row.flaw is None else dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, flaw=row.flaw))
+def row_preset(table: Table, family: str, row: Row) -> str:
+    return row.presets.get(family, table.presets[family])
 
 
-def config_fingerprint(cfg) -> str:
-    """A short hash of a cell's config, the same for all its seeds: the definition a row was evaluated under
-    (fields added since, at their old value, left out: a new option marks no evaluated cell stale)."""
-    return hashlib.sha256(canonical_json(identity(dataclasses.replace(cfg, seed=0))).encode()).hexdigest()[:12]
+def cell_config(table: Table, family: str, row: Row, iterations: int | None = None):
+    """A cell's config: its preset's row of the row's method (``presets.with_method``); ``iterations``
+    (a smoke test's) over the preset's."""
+    cfg = with_method(get_preset(row_preset(table, family, row)), row.method)
+    return cfg if iterations is None else dataclasses.replace(cfg, iterations=iterations)
 
 
-def config_changes(trained, cfg) -> list[str]:
-    """The fields (``data.flaw``, say) in which a run's config differs from ``cfg``, its seed aside."""
-    def flat(c):
-        d = to_dict(dataclasses.replace(c, seed=0))
-        return {**{k: v for k, v in d.items() if k != "data"}, **{f"data.{k}": v for k, v in d["data"].items()}}
-    old, new = flat(trained), flat(cfg)
-    return sorted(k for k in old.keys() | new.keys() if old.get(k) != new.get(k))
+def cell_name(table: Table, family: str, row: Row) -> str:
+    """The cell's name in results/seeds: its preset, or ``P+METHOD`` for another method's row."""
+    return protocol.cell_name(row_preset(table, family, row), row.method)
 
 
-def cell_root(table: Table, family: str, row: Row) -> Path:
-    return RESULTS / "runs" / table.name / family / row.key
+def cells(table: Table, families=None, keys=None) -> list[tuple[str, Row]]:
+    return [(f, r) for f in (families or table.presets) for r in table.rows
+            if f in r.paper and (keys is None or r.key in keys)]
 
 
-def train_cell(table: Table, family: str, row: Row, seeds, iterations: int | None, quiet: bool = False) -> None:
-    """Trains a cell's seeds, resuming their run dirs (:func:`train_recorded`)."""
-    train_recorded(cell_config(table, family, row, iterations), seeds, cell_root(table, family, row), quiet)
-
-
-def train_recorded(cfg, seeds, root: Path, quiet: bool = False) -> None:
-    """Trains ``cfg``'s seeds in ``root/seedS`` (one vmapped run) and records, in ``train.json`` beside them,
-    which seeds were trained and on which devices, so that an evaluation elsewhere (``--stage eval`` on
-    another machine, say) can report it and :func:`train_wall`.  Seeds trained in separate calls
-    (``--seeds 0 1``, then ``--seeds 2``) add up in one record.  It is written first, so a run killed
-    mid-training and resumed later still names both devices."""
-    record = read_train_record(root) or {"seeds": [], "devices": []}
-    split = [r for r in train_runs(record) if set(r) & set(seeds) and set(r) != set(seeds)]
-    if split:  # train_wall sums the runs' walls: a seed trained in two groupings would be counted wrong
-        raise SystemExit(f"{root}: seeds {list(seeds)} overlap the runs {split} that trained before; "
-                         "resume each run with its own seeds")
-    record["seeds"] = sorted(set(record["seeds"]) | set(seeds))
-    record["runs"] = [r for r in train_runs(record) if not set(r) & set(seeds)] + [list(seeds)]
-    if device() not in record["devices"]:
-        record["devices"].append(device())
-    write_train_record(root, record)
-    _, wall = train_method(cfg, seeds, root, quiet=quiet)
-    write_train_record(root, {**record, "last_call_wall_s": round(wall, 1)})
-
-
-def read_train_record(root: Path) -> dict | None:
-    path = root / TRAIN_RECORD
-    return json.loads(path.read_text()) if path.exists() else None
-
-
-def write_train_record(root: Path, record: dict) -> None:
-    root.mkdir(parents=True, exist_ok=True)
-    (root / TRAIN_RECORD).write_text(json.dumps(record, indent=2) + "\n")
-
-
-def train_runs(record: dict) -> list[list[int]]:
-    """The seed sets that trained together (one vmapped run each); older records had one."""
-    return record.get("runs", [record["seeds"]])
-
-
-def train_wall(root: Path, record: dict) -> float:
-    """The meta-training loops' wall time over all their calls, compiles included: metrics.csv's last
-    wall_time, summed over the runs that trained the seeds; for methods without a loop (bc-many's
-    fit, bc-few's nothing), the last call's."""
-    paths = [seed_dirs(root, run[:1])[0] / "metrics.csv" for run in train_runs(record)]
-    columns = [read_metrics(p).get("wall_time") for p in paths if p.exists()]
-    walls = [c[-1] for c in columns if c]
-    return round(sum(walls), 1) if walls else record.get("last_call_wall_s", 0.0)
-
-
-def eval_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterations: int | None) -> dict:
-    """Evaluates a trained cell's seeds on the held-out fold: the table's row."""
-    cfg = cell_config(table, family, row, iterations)
-    root = cell_root(table, family, row)
-    record = read_train_record(root)
-    missing = sorted(set(seeds) - set(record["seeds"] if record else []))
-    if missing:
-        raise SystemExit(f"{root}: seeds {missing} not trained (run --stage train first)")
-    dirs = seed_dirs(root, seeds)
-    for d in dirs:  # a row stands for its current definition only if its checkpoints trained under it
-        changed = config_changes(checkpoint.read_config(d), cfg)
-        if changed:
-            raise SystemExit(f"{d}: trained with another config than the cell's now (fields {', '.join(changed)}); "
-                             "train the cell again under its current definition (a fresh run dir)")
-    results = evaluate_seeds(dirs, episodes)
-    reached = sorted({r["checkpoint_iteration"] for r in results if r["checkpoint_iteration"] is not None})
-    return {"family": family, "row": row.label, "key": row.key, "method": row.method, "flaw": cfg.data.flaw,
-            "policy": cfg.policy, "config": config_fingerprint(cfg), "stale": None,
-            "paper": row.paper.get(family, "-"), "warm_start": cfg.warm_start or None,
-            "device": " + ".join(record["devices"]), "eval_device": device(), "train_wall_s": train_wall(root, record),
-            "iterations": cfg.iterations if get_method(cfg.method).meta_learned else None, "checkpoint_iterations": reached,
-            "run_dirs": [str(d) for d in dirs], **aggregate(results)}
-
-
-def previous_rows(table: Table, seeds, episodes: int, redo: set, iterations: int | None = None) -> list[dict]:
-    """Cells of an earlier run with the same seeds and episodes that this run does not redo, each marked
-    with :func:`staleness` (``stale``: why it no longer stands for its row, or None)."""
-    path = RESULTS / f"{table.name}.json"
+def table_row(table: Table, family: str, row: Row, results: Path) -> dict:
+    """A row of the table from its cell's results/seeds file (``measured`` False where there is none yet)."""
+    path = protocol.result_path(results, cell_name(table, family, row), None)
+    base = {"family": family, "row": row.label, "key": row.key, "method": row.method, "cell": cell_name(table, family, row),
+            "paper": row.paper.get(family, "-")}
     if not path.exists():
-        return []
-    old = json.loads(path.read_text())
-    if old.get("seeds") != list(seeds) or old.get("episodes_per_seed") != episodes:
-        return []
-    kept = [r for r in old["rows"] if (r["family"], r.get("key", r["method"])) not in redo]
-    return [{**r, "stale": staleness(table, r, iterations)} for r in kept]
+        return {**base, "measured": False}
+    r = json.loads(path.read_text())
+    current = config_fingerprint(cell_config(table, family, row))
+    stale = None if r["config_fingerprint"] == current else "scored under another definition than the row's now"
+    return {**base, **r["summary"], "measured": True, "stale": stale, "seeds": r["seeds"],
+            "control_mean": r["control_summary"]["mean"], "bar": r["bar"], "passes": r["passes"],
+            "iterations": r["iterations"], "train_wall_s": r["train_wall_s"], "device": " + ".join(r["train_devices"])}
 
 
-def staleness(table: Table, cell: dict, iterations: int | None = None) -> str | None:
-    """Why an evaluated cell no longer stands for the table's row of its key (None: it does): the row
-    is gone, its config was not recorded when it was evaluated, or the row is now defined otherwise."""
-    rows = {r.key: r for r in table.rows}
-    row = rows.get(cell.get("key", cell["method"]))
-    if row is None or cell["family"] not in row.paper:
-        return "not a row of the table now"
-    if not cell.get("config"):
-        return "evaluated before configs were fingerprinted: not checked against the row's definition"
-    if cell["config"] != config_fingerprint(cell_config(table, cell["family"], row, iterations)):
-        return "the row's config changed after this was evaluated: evaluate it again"
-    return None
+def per_seed(row: dict) -> str:
+    return ", ".join(f"{s['success_rate']:.3f}" for s in row["seeds"])
 
 
-def trained_iterations(row: dict) -> str:
-    """``done/planned`` meta-iterations of a row's checkpoints ('-' without meta-training)."""
-    done = row.get("checkpoint_iterations") or []
-    if not done or not row.get("iterations"):
-        return "-"
-    return "/".join(map(str, ("-".join(map(str, done)) if len(done) > 1 else done[0], row["iterations"])))
+def render(table: Table, results: Path = RESULTS / "seeds", root: Path = RESULTS) -> dict:
+    """Writes ``root/NAME.md``, ``.json`` and ``.png`` from the cells' results/seeds files; the payload."""
+    rows = [table_row(table, f, r, results) for f, r in cells(table)]
+    lines = [f"# {table.title}", "",
+             "Success rate in %, mean over the fresh seeds, 200 episodes each on held-out fold 4 (docs/protocol.md); "
+             "[95% Wilson interval of the pooled episodes] (seeds: 95% t-interval over seeds); each seed's rate, and "
+             "the mean with no inner step (theta alone). Wall time is the training of all seeds, on the device named.",
+             "", "| method | family | paper | ours | each seed | theta alone | bar: every seed | train wall (s) | device |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        label = f"{r['row']} (`{r['cell']}`)"
+        if not r["measured"]:
+            lines.append(f"| {label} | {r['family']} | {r['paper']} | not run yet | | | | | |")
+            continue
+        stale = " [stale]" if r["stale"] else ""
+        passes = {True: f"yes ({r['bar']})", False: f"no ({r['bar']})", None: "-"}[r["passes"]]
+        lines.append(f"| {label}{stale} | {r['family']} | {r['paper']} | {fmt_rate(r)} | {per_seed(r)} | "
+                     f"{100 * r['control_mean']:.1f} | {passes} | {r['train_wall_s']} | {r['device']} |")
+    if any(r.get("stale") for r in rows):
+        lines += ["", "[stale]: scored under another definition than the row's now: train and score it again."]
+    payload = {"title": table.title, "rows": rows}
+    write(table.name, payload, "\n".join(lines) + "\n", quiet=True, root=root)
+    measured = [r for r in rows if r["measured"]]
+    if measured:
+        table_bars({**payload, "rows": measured}, root / f"{table.name}.png", table.title)
+    return payload
 
 
-def write_table(table: Table, payload: dict, root: Path | None = None) -> None:
-    root = RESULTS if root is None else root
-    lines = [
-        f"# {table.title}",
-        "",
-        f"Success rate in %, mean over seeds {payload['seeds']}, {payload['episodes_per_seed']} episodes per seed; "
-        "[95% Wilson interval of the pooled episodes] (seeds: 95% t-interval over seeds). "
-        "Wall time is the training of all seeds (one vmapped run, or the sum of the runs that trained them), on the device named.",
-        "",
-        "| method | family | demos | paper | ours | iterations | train wall (s) | device |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    notes = {}  # reason -> its footnote number
-    order = {r.key: i for i, r in enumerate(table.rows)}
-    families = list(table.presets)
-    cells = sorted(payload["rows"], key=lambda r: (families.index(r["family"]), order.get(r.get("key", r["method"]), 99)))
-    for r in cells:
-        init = f", after {r['warm_start']} iterations of meta-imitation" if r.get("warm_start") else ""
-        policy = f", {r['policy']} policy" if r.get("policy", "mlp") != "mlp" else ""
-        stale = f" [{notes.setdefault(r['stale'], len(notes) + 1)}]" if r.get("stale") else ""
-        lines.append(f"| {r['row']} (`{r['method']}`{policy}{init}){stale} | {r['family']} | {r.get('flaw', '')} | {r['paper']} | "
-                     f"{fmt_rate(r)} | {trained_iterations(r)} | {r['train_wall_s']} | {r['device']} |")
-    if notes:
-        lines += ["", "Rows marked [n] may not stand for the table's row now:"]
-        lines += [f"[{n}] {reason}." for reason, n in notes.items()]
-    ordered = {**payload, "rows": cells}  # the JSON in the table's order too, whichever rows were rerun
-    write(table.name, ordered, "\n".join(lines) + "\n", quiet=True, root=root)
-    table_bars(ordered, root / f"{table.name}.png", table.title)
-
-
-def main(table: Table, doc: str) -> None:
+def main(table: Table, doc: str, argv=None) -> None:
     p = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    p.add_argument("--seeds", type=int, nargs="+", default=[100, 101, 102, 103, 104])
     p.add_argument("--episodes", type=int, default=200)
     p.add_argument("--families", nargs="+", default=list(table.presets), choices=list(table.presets))
-    p.add_argument("--rows", nargs="+", default=[r.key for r in table.rows], choices=[r.key for r in table.rows],
-                   help="rows by method (method+flaw for a row with other demos, +variant for a second config)")
-    p.add_argument("--iterations", type=int, default=None, help="override the presets' (smoke tests only)")
-    p.add_argument("--stage", choices=["all", "train", "eval", "data"], default="all",
-                   help="train: only train the cells (resuming their run dirs), e.g. on the GPU; eval: only evaluate "
-                        "trained cells and write the table, e.g. on a CPU; all: both; data: only record the cells' "
-                        "datasets (printing their folders), e.g. to carry them to the GPU")
+    p.add_argument("--rows", nargs="+", default=[r.key for r in table.rows], choices=[r.key for r in table.rows])
+    p.add_argument("--stage", choices=["all", "train", "eval", "render", "data"], default="all",
+                   help="train: only train the cells (resuming their run dirs), e.g. on the GPU; eval: score trained "
+                        "cells, e.g. on a CPU; all: both; render: only rebuild the table from results/seeds; data: "
+                        "only record the cells' datasets")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
-    args = p.parse_args()
+    args = p.parse_args(argv)
     progress.set_quiet(args.quiet)
-    cells = [(f, table.row(k)) for f in args.families for k in args.rows if f in table.row(k).paper]
-    if args.stage == "data":
-        for family, row in cells:
-            print(record_dataset(cell_config(table, family, row, args.iterations)))
-        return
-    if args.stage == "train":
-        for family, row in progress.bar(cells, desc=f"{table.name} (training)", unit="row"):
-            train_cell(table, family, row, args.seeds, args.iterations, quiet=args.quiet)
-        return
-    redo = {(f, r.key) for f, r in cells}
-    payload = {"title": table.title, "seeds": args.seeds, "episodes_per_seed": args.episodes,
-               "rows": previous_rows(table, args.seeds, args.episodes, redo, args.iterations)}
-    for r in payload["rows"]:
-        if r["stale"]:
-            print(f"warning: {table.name} keeps {r['family']} {r.get('key', r['method'])}, marked: {r['stale']}")
-    bar = progress.bar(cells, desc=table.name, unit="row")
-    for family, row in bar:
-        if args.stage == "all":
-            train_cell(table, family, row, args.seeds, args.iterations, quiet=args.quiet)
-        result = eval_cell(table, family, row, args.seeds, args.episodes, args.iterations)
-        payload["rows"].append(result)
-        bar.write(f"{family} {row.key}: {fmt_rate(result)} after {result['train_wall_s']:.0f} s of training")
-        write_table(table, payload)  # after every row, so an interrupted run keeps what it measured
+    if args.stage != "render":
+        for family, row in progress.bar(cells(table, args.families, args.rows), desc=table.name, unit="cell"):
+            protocol.run_cell(row_preset(table, family, row), row.method, args.seeds, stage=args.stage,
+                              episodes=args.episodes, quiet=args.quiet)
+    if args.stage in ("all", "eval", "render"):
+        render(table)
+        print((RESULTS / f"{table.name}.md").read_text())

@@ -1,9 +1,9 @@
 """Table 1: success from demos biased by 10 cm, point_nav and reacher, every method, >= 3 seeds.
 
-``python -m experiments.table1 [--seeds 0 1 2] [--episodes 200] [--families point_nav reacher]
-[--rows bc-few ...]`` trains each method from its family's ``*-biased`` preset, evaluates each
-seed on the held-out fold and writes ``results/table1.md``, ``results/table1.json`` and the bar
-chart ``results/table1.png``; ``--quiet`` hides the progress bars.
+``python -m experiments.table1 [--stage train|eval|render] [--families point_nav reacher] [--rows bc-few ...]``
+trains each method from its family's ``*-biased`` preset under the protocol (``experiments.seeds``: fresh
+seeds 100-104, held-out fold 4) and rebuilds ``results/table1.md``, ``results/table1.json`` and the bar
+chart ``results/table1.png`` from ``results/seeds``; ``--quiet`` hides the progress bars.
 
 meta-imitation-masked is the paper's "half of the state space" variant: meta-trained only on tasks
 whose goal lies in the left half of the plane (x < 0), evaluated on all held-out tasks.
@@ -21,11 +21,6 @@ TABLE1 = Table(
         Row("meta-imitation", "meta-imitation", {"point_nav": 100, "reacher": 90}),
         Row("meta-imitation (masked-states)", "meta-imitation-masked", {"point_nav": 100, "reacher": 60}),
         Row("LeaF (ours)", "leaf-metric", {"point_nav": 100, "reacher": 90}),
-        # 4000 tasks (3200 to train on), not 1000: the 1000-task row fit its training tasks better than unseen
-        # ones (0.957 on a training fold, 0.878 held out).  Chosen over 1000 on validation fold 0, never on the
-        # held-out fold, though by 0.3 points, inside the noise (`experiments.choose`; docs/experiment-log.md)
-        Row("LeaF (ours), 4000 tasks", "leaf-metric", {"reacher": 90}, data={"reacher": {"n_tasks": 4000}},
-            variant="tasks4000"),
     ],
 )
 

@@ -93,11 +93,10 @@ def test_process_age_counts_from_the_process_start():
 
 def test_time_to_success_row_config_is_the_tables():
     """--row takes the row's settings from the table that trains the preset."""
-    from experiments.table2 import TABLE2
     from leafjax.presets import get_preset
-    cfg = time_to_success.row_config("door-gesture", "leaf-critic+mixed", 5)
-    assert (cfg.method, cfg.iterations, cfg.seed, cfg.init_from) == ("leaf-critic", 5, 0, "")
-    assert cfg.data.flaw == TABLE2.row("leaf-critic+mixed").flaw == "mixed"
+    cfg = time_to_success.row_config("door-gesture", "leaf-l2", 5)
+    assert (cfg.method, cfg.iterations, cfg.seed, cfg.init_from) == ("leaf-l2", 5, 0, "")
+    assert cfg.data == get_preset("door-gesture").data
     with pytest.raises(SystemExit, match="has rows"):
         time_to_success.row_config("door-gesture", "no-such-row", 5)
     with pytest.raises(SystemExit, match="no table trains"):

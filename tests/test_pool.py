@@ -43,19 +43,13 @@ def test_pool_leaves_cells_one_replicate_lacks_unpooled():
     assert "| reacher bc-few | 90 | 25.0" in text and text.rstrip().endswith("| - | - |")
 
 
-def test_merge_joins_pieces_later_ones_replace(tmp_path):
-    first = {"title": "t", "seeds": [3], "episodes_per_seed": 200, "rows": [cell([0.1]), cell([0.0], key="bc-few")]}
-    second = {**first, "rows": [cell([0.9])]}
-    paths = []
-    for i, payload in enumerate((first, second)):
-        paths.append(tmp_path / f"piece{i}.json")
-        paths[-1].write_text(json.dumps(payload))
-    out = pool.merge("table1", tmp_path / "gpu", paths)
-    assert {(c["key"], c["per_seed"][0]) for c in out["rows"]} == {("leaf-metric", 0.9), ("bc-few", 0.0)}
-    assert (tmp_path / "gpu" / "table1.md").exists() and (tmp_path / "gpu" / "table1.png").exists()
-    (tmp_path / "odd.json").write_text(json.dumps({**first, "seeds": [4]}))
-    with pytest.raises(BadInput, match="other seeds"):
-        pool.merge("table1", tmp_path / "gpu", [paths[0], tmp_path / "odd.json"])
+def test_merge_refuses_a_table(tmp_path):
+    """A table is rebuilt from results/seeds (experiments.table.render): there are no pieces to merge."""
+    path = tmp_path / "piece.json"
+    path.write_text(json.dumps({"title": "t", "seeds": [3], "episodes_per_seed": 200, "rows": [cell([0.1])]}))
+    with pytest.raises(BadInput, match="--stage render"):
+        pool.merge("table1", tmp_path / "gpu", [path])
+    assert not (tmp_path / "gpu").exists()
 
 
 def test_the_command_says_what_is_wrong_in_one_line(tmp_path, capsys):
@@ -80,5 +74,5 @@ def test_merge_adds_a_sweeps_later_points(tmp_path):
     csv_rows = (tmp_path / "gpu" / "fig5.csv").read_text().splitlines()
     assert len(csv_rows) == 4 and csv_rows[-1].startswith("2,bc-few,0.1000")
     (tmp_path / "plain.json").write_text(json.dumps({"seeds": [3], "episodes_per_seed": 200, "rows": []}))
-    with pytest.raises(BadInput, match="neither a table"):
+    with pytest.raises(BadInput, match="not a sweep"):
         pool.merge("fig9", tmp_path / "gpu", [tmp_path / "plain.json"])
