@@ -181,3 +181,16 @@ class CompilePhases:
 
     def __exit__(self, *exc) -> None:
         jax.monitoring.unregister_event_duration_listener(self._listen)
+
+
+def without_options(argv: list[str], options: set[str]) -> list[str]:
+    """``argv`` less each of ``options`` and the values after it (up to the next ``--`` flag)."""
+    out, skipping = [], False
+    for a in argv:
+        if a.startswith("--"):
+            skipping = a.split("=")[0] in options
+            if skipping:
+                continue
+        if not skipping:
+            out.append(a)
+    return out

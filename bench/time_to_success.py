@@ -47,7 +47,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from bench.common import RESULTS, CompilePhases, Results, device_name, start_state
+from bench.common import RESULTS, CompilePhases, Results, device_name, start_state, without_options
 from leafjax import dataset, evaluate, sharding
 from leafjax.dataset import dataset_name, dataset_path
 from leafjax.meta import Learner
@@ -178,19 +178,6 @@ def row_config(preset: str, key: str, iterations: int | None):
                 raise SystemExit(f"--row {key!r}: {table.name} has rows {', '.join(keys)}")
             return dataclasses.replace(cell_config(table, family, table.row(key), iterations), seed=0)
     raise SystemExit(f"--row: no table trains preset {preset!r}")
-
-
-def without_options(argv: list[str], options: set[str]) -> list[str]:
-    """``argv`` less each of ``options`` and the values after it (up to the next ``--`` flag)."""
-    out, skipping = [], False
-    for a in argv:
-        if a.startswith("--"):
-            skipping = a.split("=")[0] in options
-            if skipping:
-                continue
-        if not skipping:
-            out.append(a)
-    return out
 
 
 def seeds_apart(argv: list[str], args, name: str) -> int:

@@ -5,7 +5,8 @@
 #   tts      cold time to 0.95 held-out per seed, dataset recorded in the run (bench.time_to_success --seeds),
 #            for each of TTS_PRESETS (default point_nav-biased), at most TTS_MAX s a seed (default 60)
 #   record   dataset recording tasks/s, point_nav-biased and door-gesture (bench.recording)
-#   compile  the train step's compile, point_nav-biased and door-gesture (bench.compile_time)
+#   compile  the train step's compile, point_nav-biased and door-gesture, with XLA's GPU autotuning on and off
+#            (bench.compile_time --xla-flags)
 #   second   a cold then a warm train.py process through the persistent cache (bench.second_run)
 #   ratio    rollout vs raw jit(vmap(step)) at each recipe's batch, point_nav and door (bench.rollout_ratio)
 #   split    meta-iteration vs plain PPO step and vs raw stepping, point_nav and door (bench.meta_split)
@@ -31,7 +32,7 @@ for part in $PARTS; do case $part in
        done ;;
   record) step record python -m bench.recording --presets $PRESETS --against-chunked $REC_ARGS --out "$OUT/recording.json" ;;
   compile) step compile python -m bench.compile_time --presets $PRESETS --budget-s $(($(left) - 60)) \
-               --out "$OUT/compile_time.json" ;;
+               --xla-flags=,--xla_gpu_autotune_level=0 --out "$OUT/compile_time.json" ;;
   second) p=${PRESETS%% *}; step second python -m bench.second_run --preset $p --out "$OUT/second_run_$p.json" ;;
   ratio) for p in $PRESETS; do step "ratio $p" python -m bench.rollout_ratio --preset $p \
              --out "$OUT/rollout_ratio_$p.json"; done ;;
