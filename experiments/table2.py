@@ -16,8 +16,7 @@ from experiments.table import Row, Table, main
 # alpha, and its linear loss as the base of the learned loss), at a meta lr of 3e-4, a tenth of it
 # from iteration 430: from scratch, or from its theta alone, no training rollout ever picked a box
 # (docs/experiment-log.md).  Not yet a preset: the pick recipe is still to be chosen (docs/protocol.md).
-PICK_LEAF = {"init_from_log_std": False, "init_log_std": -3.0, "meta_lr": 3e-4, "meta_lr_drop_at": 430,
-             "meta_lr_drop": 0.1}
+PICK_LEAF = {"init_from_log_std": False, "init_log_std": -3.0, "meta_lr": 3e-4, "meta_lr_scales": ((430, 0.1),)}
 PICK_CRITIC = {"critic_base": "linear", "init_from_loss": True, **PICK_LEAF}
 
 # Pick's meta-imitation cell, the theta source of pick's LeaF rows, trained 100 iterations (2026-12-15,

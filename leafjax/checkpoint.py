@@ -20,7 +20,7 @@ import jax
 import orbax.checkpoint as ocp
 
 from leafjax.config import Config, from_dict, to_json
-from leafjax.errors import RunDirError
+from leafjax.errors import ConfigError, RunDirError
 
 INTEGRITY = "integrity.json"
 
@@ -43,6 +43,8 @@ def read_config(run_dir) -> Config:
         return from_dict(json.loads(path.read_text()))
     except (json.JSONDecodeError, TypeError, KeyError) as e:
         raise RunDirError(f"{path}: not a config written by train.py ({type(e).__name__}: {e})") from None
+    except ConfigError as e:
+        raise ConfigError(f"{path}: {e}") from None
 
 
 def manager(run_dir, keep: int) -> ocp.CheckpointManager:

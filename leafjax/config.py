@@ -11,6 +11,8 @@ import json
 from dataclasses import dataclass, field
 from typing import Any
 
+from leafjax.errors import ConfigError
+
 
 @dataclass(frozen=True)
 class DataConfig:
@@ -34,18 +36,15 @@ class DataConfig:
     """demonstrations per task"""
     expert_speed: float = 1.0
     """the demonstrator's pace: each action it commands is scaled by this (1: the scripted expert as
-    is; below 1 a slower demonstrator, e.g. Fig. 5's paced like the paper's trained one, README)"""
+    is; below 1 a slower demonstrator)"""
     expert_gain: float = 1.0
     """scales the expert's feedback gain, for families whose expert has one (point_nav: 3/s on the
-    position error; others take only 1).  10 with ``expert_speed`` 1/3: the demonstrator commands its
-    top speed on each axis until the last step's error, which it closes in one step, so its approach
-    shows no slowing down before the goal (preset ``point_nav-perfect-slow-direct``, README)"""
+    position error; others take only 1)"""
     seed: int = 0
     """dataset seed (tasks, start states, flaw draws, noise; the bias direction too unless ``bias_seed``)"""
     bias_seed: int | None = None
-    """biased: draw the offset's direction from this seed instead of ``seed``'s.  The paper holds the
-    direction fixed through an experiment, so new tasks of a run's experiment (``experiments.fresh_tasks
-    --keep-bias``) keep its run's bias; default: ``seed``'s"""
+    """biased: draw the offset's direction from this seed instead of ``seed``'s, so that new tasks of an
+    experiment (``experiments.fresh_tasks --keep-bias``) keep its bias; default: ``seed``'s"""
 
 
 @dataclass(frozen=True)
@@ -75,8 +74,6 @@ class Config:
     """scale of the mean head's initial weights"""
     init_log_std: float = -1.0
     """initial log-std of the Gaussian policy"""
-    mask_obs: tuple[int, ...] = ()
-    """observation indices hidden from the policy (zeroed), e.g. for masked-state ablations"""
 
     init_from: str = ""
     """a run directory whose latest theta starts this run (e.g. a meta-imitation run, which the
@@ -99,9 +96,7 @@ class Config:
     inner_grad_clip: float = 1.0
     """global-norm clip of each inner gradient"""
     inner_min_action: float = 0.0
-    """demo frames whose action norm is at most this are left out of the inner loss (0: every
-    frame).  Once the demonstrator has stopped, its frames say only where it stopped, which a bias
-    moves off the goal; the moving frames say which way it went (README, Fig. 4)"""
+    """demo frames whose action norm is at most this are left out of the inner loss (0: every frame)"""
     first_order: bool = False
     """drop second-order terms of the meta-gradient (ablation only)"""
     loss_hidden: int = 64
@@ -113,35 +108,23 @@ class Config:
 
     # outer loop (PPO on the adapted policy)
     tasks_per_batch: int = 20
-    """tasks per meta-batch"""
-    shard_tasks: bool = True
-    """split the task batch over the devices when there are several (tasks_per_batch must divide by their count)"""
+    """tasks per meta-batch; with several devices it is split over them, so it must divide by their count"""
     envs_per_task: int = 40
     """parallel episodes of each task's adapted policy per iteration"""
     n_meta: int = 100
     """AdamW steps per rollout batch, each re-adapting"""
     meta_lr: float = 0.01
+    """AdamW's learning rate at the first meta-update (``leafjax.meta.meta_lr_schedule``)"""
     meta_lr_final: float = 1.0
-    """the meta learning rate at the last iteration, as a fraction of meta_lr (cosine decay over the
+    """the meta learning rate at the last update, as a fraction of meta_lr (cosine decay over the
     run's iterations x n_meta updates); 1.0 keeps it constant"""
-    meta_lr_drop_at: int = 0
-    """from this iteration on, the meta learning rate is ``meta_lr_drop`` times what it was (0: never).
-    A step down once training success has plateaued: reacher's rose from 0.80 to 0.86 (README)"""
-    meta_lr_drop: float = 1.0
-    """the factor of that step down, in (0, 1]"""
+    meta_lr_scales: tuple[tuple[int, float], ...] = ()
+    """(iteration, factor) pairs: from that iteration on, the meta learning rate is multiplied by the
+    factor, in (0, 1] (optax's piecewise-constant boundaries and scales, counted in iterations)"""
     weight_decay: float = 1e-4
     meta_grad_clip: float = 1.0
     ppo_clip: float = 0.2
-    target_kl: float = 0.0
-    """PPO's early stop of the meta-updates (0: off, all n_meta always): once an update starts from
-    params whose approximate KL from the rollout policy exceeds this, no more are taken that
-    iteration.  Adam takes full-size steps even on a fully clipped batch's near-zero gradient, and
-    large inner rates alpha magnify them (door leaf-metric's collapse, README, Table 2)"""
     entropy_coef: float = 0.01
-    door_progress_cap: float = 1.0
-    """the meta-training reward of a family with doors pays the goal handle's displacement up to this
-    many times the success threshold (20 cm); at 1 it stops paying at success, and the learned door
-    pulls stopped at 20-22 cm, their misses at a median 19.4-19.8 (README, Table 2).  Success stays >= 20 cm"""
     gamma: float = 0.995
     gae_lambda: float = 0.97
     baseline_reg: float = 1e-3
@@ -168,36 +151,75 @@ class Config:
     its format: docs/demos.md); stored in config.json, so eval.py adapts on it by default"""
 
 
+VERSION = 2
+"""The layout of ``config.json``: 1 (no ``version`` key) had ``mask_obs``, ``shard_tasks``, ``target_kl``,
+``door_progress_cap`` and the step-down ``meta_lr_drop_at`` / ``meta_lr_drop``; :func:`from_dict` upgrades it."""
+
+
 def to_dict(cfg: Config) -> dict[str, Any]:
-    return dataclasses.asdict(cfg)
+    """Every field, and the layout's ``version``."""
+    return {"version": VERSION, **dataclasses.asdict(cfg)}
 
 
-# Fields added after datasets were named and table cells fingerprinted, at the value that leaves a
-# dataset or a run as it was before: identities leave them out there, so no old name or cell changes.
-ADDED_DATA_FIELDS = {"expert_speed": 1.0, "bias_seed": None, "expert_gain": 1.0}
-ADDED_FIELDS = {"validation_fold": None, "door_progress_cap": 1.0}
+def _non_default(obj) -> dict[str, Any]:
+    """The fields of a config dataclass that differ from their defaults."""
+    default = type(obj)()
+    return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj)
+            if f.name != "data" and getattr(obj, f.name) != getattr(default, f.name)}
 
 
-def _without_added(d: dict[str, Any], added: dict[str, Any]) -> dict[str, Any]:
-    return {k: v for k, v in d.items() if k not in added or v != added[k]}
-
-
+# Identities hash only what differs from the defaults: a field added at a default that leaves
+# behaviour as it was, or removed at such a value, renames no dataset and marks no table cell stale.
+# A default is code, as a family's expert is: changing one changes every config that leaves it
+# alone, so it needs the dataset SCHEMA_VERSION (leafjax.dataset) bumped.
 def data_identity(data: DataConfig) -> dict[str, Any]:
-    """What names a dataset: its DataConfig's fields, less the added ones at their old value."""
-    return _without_added(dataclasses.asdict(data), ADDED_DATA_FIELDS)
+    """What names a dataset: its DataConfig's fields that differ from the defaults."""
+    return _non_default(data)
 
 
 def identity(cfg: Config) -> dict[str, Any]:
-    """What fingerprints a run's config: :func:`to_dict` less the added fields at their old value."""
-    return {**_without_added(to_dict(cfg), ADDED_FIELDS), "data": data_identity(cfg.data)}
+    """What fingerprints a run's config: its fields that differ from the defaults, and its data's."""
+    return {**_non_default(cfg), "data": data_identity(cfg.data)}
+
+
+def _no_change(field_name: str, value, now) -> None:
+    if value != now:
+        raise ConfigError(f"config.json of version 1: {field_name}={value!r} has no equivalent in version "
+                          f"{VERSION}, which behaves as {field_name}={now!r}")
+
+
+def _door_progress_cap_now(family: str) -> float:
+    """The door reward's cap that ``family`` has now: its own config's (tasks.gripper.GripperConfig), 1 without doors."""
+    from tasks.registry import constructor
+
+    cls = constructor(family)
+    return cls.default_config().door_progress_cap if getattr(cls, "n_doors", 0) else 1.0
+
+
+def _upgrade_v1(d: dict[str, Any]) -> dict[str, Any]:
+    """A version-1 dict in version 2's layout; a removed field must hold the value version 2 acts on."""
+    d = dict(d)
+    for name, now in (("target_kl", 0.0), ("shard_tasks", True)):
+        _no_change(name, d.pop(name, now), now)
+    _no_change("mask_obs", list(d.pop("mask_obs", [])), [])
+    now = _door_progress_cap_now(d["data"]["family"])
+    _no_change("door_progress_cap", d.pop("door_progress_cap", 1.0), now)
+    at, factor = d.pop("meta_lr_drop_at", 0), d.pop("meta_lr_drop", 1.0)
+    d["meta_lr_scales"] = [[at, factor]] if at > 0 and factor != 1.0 else []
+    return d
 
 
 def from_dict(d: dict[str, Any]) -> Config:
-    """Rebuilds a Config written by :func:`to_dict`; unknown keys are an error."""
+    """Rebuilds a Config written by :func:`to_dict` (an older version upgraded); unknown keys are an error."""
     d = dict(d)
+    version = d.pop("version", 1)
+    if version > VERSION:
+        raise ConfigError(f"config version {version}: written by a newer leafjax (this one reads up to {VERSION})")
+    if version == 1:
+        d = _upgrade_v1(d)
     data = DataConfig(**d.pop("data"))
     d["hidden"] = tuple(d["hidden"])
-    d["mask_obs"] = tuple(d.get("mask_obs", ()))
+    d["meta_lr_scales"] = tuple(tuple(pair) for pair in d.get("meta_lr_scales", ()))
     return Config(data=data, **d)
 
 

@@ -21,7 +21,6 @@ TAGS = {  # metrics.csv column -> TensorBoard tag
     "clip_frac": "ppo/clip_frac",
     "entropy": "ppo/entropy",
     "grad_norm": "ppo/grad_norm",
-    "meta_steps": "ppo/meta_steps",
     "alpha_mean": "alpha/mean",
     "alpha_min": "alpha/min",
     "alpha_max": "alpha/max",

@@ -61,15 +61,8 @@ def loss_name(method: Method, cfg: Config) -> str:
 
 
 def family_of(cfg: Config) -> TaskFamily:
-    """The task family ``cfg`` trains and evaluates on, with its reward's options."""
-    family = make(cfg.data.family)
-    if cfg.door_progress_cap == 1.0:
-        return family
-    if not getattr(family, "n_doors", 0):
-        raise ConfigError(f"--door-progress-cap {cfg.door_progress_cap}: the {cfg.data.family} family has no doors")
-    if not cfg.door_progress_cap > 0:
-        raise ConfigError(f"--door-progress-cap {cfg.door_progress_cap}: must be > 0")
-    return make(cfg.data.family, door_progress_cap=cfg.door_progress_cap)
+    """The task family ``cfg`` trains and evaluates on, with its own default config (reward, thresholds)."""
+    return make(cfg.data.family)
 
 
 class Learner:
@@ -81,14 +74,10 @@ class Learner:
         self.method = get_method(cfg.method)
         self.loss = LOSSES[loss_name(self.method, cfg)]
         self.layout = policy_layout(cfg, family)
-        self.policy_mean = networks.make_policy(family.action_size, cfg.hidden, cfg.mean_init_scale, cfg.mask_obs,
-                                                self.layout)
+        self.policy_mean = networks.make_policy(family.action_size, cfg.hidden, cfg.mean_init_scale, self.layout)
         self.adapt = make_adapt(self.policy_mean, self.loss, cfg.inner_grad_clip, cfg.first_order,
                                 cfg.inner_min_action)
-        self.optimizer = optax.chain(
-            optax.clip_by_global_norm(cfg.meta_grad_clip),
-            optax.adamw(meta_lr_schedule(cfg), weight_decay=cfg.weight_decay),
-        )
+        self.optimizer = make_optimizer(cfg)
 
     def init_params(self, key: jax.Array) -> MetaParams:
         cfg, fam = self.cfg, self.family
@@ -186,32 +175,17 @@ class Learner:
         return MetaBatch(demos=demos, obs=traj.obs, actions=traj.actions, logp_old=traj.logp,
                          advantages=jax.vmap(self.advantages)(traj), perfect=perfect)
 
-    def meta_updates(self, params: MetaParams, opt_state, batch: MetaBatch, iteration=0):
-        """``n_meta`` AdamW steps on the outer loss (each re-adapts) at ``iteration`` (it sets the
-        step-down of the rate, :func:`meta_lr_factor`): ((params, opt_state), per-step
-        (loss, aux, grad_norm) with a leading axis n_meta); ``aux["applied"]`` says which updates the
-        result keeps.  With ``target_kl``, PPO's early stop: each update first measures the approximate
-        KL of its starting params from the rollout policy, and from the first where it exceeds the
-        target none is applied.  The first always is (it starts at the rollout policy), so an
-        iteration never stands still; the result may pass the target by one update."""
-        factor = meta_lr_factor(self.cfg, iteration)
-        target_kl = self.cfg.target_kl
+    def meta_updates(self, params: MetaParams, opt_state, batch: MetaBatch):
+        """``n_meta`` AdamW steps on the outer loss (each re-adapts): ((params, opt_state), per-step
+        (loss, aux, grad_norm) with a leading axis n_meta)."""
 
         def update(carry, _):
-            (params, opt_state), stopped = carry
+            params, opt_state = carry
             (loss, aux), grads = jax.value_and_grad(self.outer_loss, has_aux=True)(params, batch)
-            updates, new_opt_state = self.optimizer.update(grads, opt_state, params)
-            if factor is not None:
-                updates = jax.tree.map(lambda u: factor * u, updates)
-            new = (optax.apply_updates(params, updates), new_opt_state)
-            if target_kl > 0:  # off, the program is the plain n_meta updates
-                stopped = stopped | (aux["approx_kl"] > target_kl)
-                new = keep_if(stopped, (params, opt_state), new)
-            return (new, stopped), (loss, {**aux, "applied": ~stopped}, optax.tree.norm(grads))
+            updates, opt_state = self.optimizer.update(grads, opt_state, params)
+            return (optax.apply_updates(params, updates), opt_state), (loss, aux, optax.tree.norm(grads))
 
-        (result, _), per_step = jax.lax.scan(update, ((params, opt_state), jnp.zeros((), bool)), None,
-                                             length=self.cfg.n_meta)
-        return result, per_step
+        return jax.lax.scan(update, (params, opt_state), None, length=self.cfg.n_meta)
 
     def make_train_step(self, train_set: DemoSet, shard=lambda tree: tree):
         """``train_step(state, key) -> (state, metrics)``, closing over the training demos.
@@ -229,8 +203,7 @@ class Learner:
             traj, pre = shard(self.rollout_tasks(self.adapt_tasks(state.params, demos), state.params.theta, tasks,
                                                  key_roll))
             batch = shard(self.meta_batch(demos, perfect, traj))
-            (params, opt_state), (loss, aux, grad_norm) = self.meta_updates(state.params, state.opt_state, batch,
-                                                                              state.step)
+            (params, opt_state), (loss, aux, grad_norm) = self.meta_updates(state.params, state.opt_state, batch)
             metrics = {
                 "train_success": traj.success.mean(),
                 "pre_success": pre.success.mean(),
@@ -241,7 +214,6 @@ class Learner:
                 "clip_frac": aux["clip_frac"][-1],
                 "entropy": aux["entropy"][-1],
                 "grad_norm": grad_norm.mean(),
-                "meta_steps": aux["applied"].sum(),
                 **alpha_stats(params.alpha),
                 "nonfinite": health.nonfinite_flags(loss, grad_norm, params.theta, params.alpha, params.phi),
             }
@@ -282,32 +254,35 @@ class Learner:
 ALPHA_STATS = ("alpha_mean", "alpha_abs_max", "alpha_min", "alpha_max")
 
 
+def make_optimizer(cfg: Config) -> optax.GradientTransformation:
+    """The meta-optimiser: the meta-gradient clipped to global norm ``meta_grad_clip``, then AdamW at
+    :func:`meta_lr_schedule`'s rate."""
+    return optax.chain(
+        optax.clip_by_global_norm(cfg.meta_grad_clip),
+        optax.adamw(meta_lr_schedule(cfg), weight_decay=cfg.weight_decay),
+    )
+
+
 def meta_lr_schedule(cfg: Config):
-    """The meta learning rate: constant, or cosine-decayed to ``meta_lr_final * meta_lr`` at the
-    last of the run's ``iterations * n_meta`` updates (a schedule adds its step count to the
-    optimiser state, so a constant rate stays a float and older checkpoints keep their layout)."""
+    """The meta learning rate at each of the run's ``iterations * n_meta`` updates (an optax schedule
+    of the update count): ``meta_lr``, cosine-decayed to ``meta_lr_final`` of it at the last update,
+    times each factor of ``meta_lr_scales`` from its iteration on.  A constant rate stays a float (a
+    schedule adds its step count to the optimiser state, which would change a checkpoint's layout)."""
     if not 0.0 <= cfg.meta_lr_final <= 1.0:
         raise ConfigError(f"--meta-lr-final {cfg.meta_lr_final}: must be in [0, 1] (a fraction of --meta-lr)")
-    if not 0.0 < cfg.meta_lr_drop <= 1.0:
-        raise ConfigError(f"--meta-lr-drop {cfg.meta_lr_drop}: must be in (0, 1] (a fraction of the rate)")
-    if cfg.meta_lr_final == 1.0:
+    iterations = [it for it, _ in cfg.meta_lr_scales]
+    if any(not 0.0 < f <= 1.0 for _, f in cfg.meta_lr_scales) or any(it <= 0 for it in iterations) \
+            or iterations != sorted(set(iterations)):
+        raise ConfigError(f"--meta-lr-scales {cfg.meta_lr_scales}: (iteration, factor) pairs, iterations increasing "
+                          "from 1, factors in (0, 1]")
+    if cfg.meta_lr_final == 1.0 and not cfg.meta_lr_scales:
         return cfg.meta_lr
-    return optax.cosine_decay_schedule(cfg.meta_lr, cfg.iterations * cfg.n_meta, alpha=cfg.meta_lr_final)
-
-
-def meta_lr_factor(cfg: Config, iteration):
-    """The meta learning rate's step-down at ``iteration`` (0-based, a traced int): ``meta_lr_drop``
-    from ``meta_lr_drop_at`` on, else 1; None when the config has no step-down.  It scales AdamW's
-    whole update, weight decay included, as a lower rate would, and leaves the optimiser state's
-    layout alone, so a run can be resumed with it from a checkpoint written without it."""
-    if cfg.meta_lr_drop_at <= 0 or cfg.meta_lr_drop == 1.0:
-        return None
-    return jnp.where(iteration >= cfg.meta_lr_drop_at, cfg.meta_lr_drop, 1.0)
-
-
-def keep_if(keep, old, new):
-    """``old`` where the scalar ``keep`` is true, else ``new``, leaf by leaf."""
-    return jax.tree.map(lambda o, n: jnp.where(keep, o, n), old, new)
+    base = (optax.constant_schedule(cfg.meta_lr) if cfg.meta_lr_final == 1.0
+            else optax.cosine_decay_schedule(cfg.meta_lr, cfg.iterations * cfg.n_meta, alpha=cfg.meta_lr_final))
+    if not cfg.meta_lr_scales:
+        return base
+    steps = optax.piecewise_constant_schedule(1.0, {it * cfg.n_meta: f for it, f in cfg.meta_lr_scales})
+    return lambda count: base(count) * steps(count)
 
 
 def alpha_stats(alpha) -> dict:

@@ -87,8 +87,8 @@ def make_slot_weights(hidden, mean_init_scale: float, layout):
     return lambda theta, obs: slot_weights(scorer, theta["score"], obs, layout)
 
 
-def make_policy(act_size: int, hidden, mean_init_scale: float, mask_obs=(), layout=None):
-    """Returns ``mean(theta, obs [..., obs]) -> [..., act]``; ``mask_obs`` dims are zeroed first.
+def make_policy(act_size: int, hidden, mean_init_scale: float, layout=None):
+    """Returns ``mean(theta, obs [..., obs]) -> [..., act]``.
 
     With ``layout`` (a SlotLayout) the mean is the slots policy's (module docstring)."""
     module = policy_module(act_size, hidden, mean_init_scale)
@@ -103,10 +103,7 @@ def make_policy(act_size: int, hidden, mean_init_scale: float, mask_obs=(), layo
             weights = weights_of(theta, obs)
             return jnp.sum(weights[..., None] * actions, axis=-2)
 
-    if not mask_obs:
-        return mean
-    hidden_dims = jnp.asarray(mask_obs)
-    return lambda theta, obs: mean(theta, obs.at[..., hidden_dims].set(0.0))
+    return mean
 
 
 def gaussian_log_prob(mean: jax.Array, log_std: jax.Array, action: jax.Array) -> jax.Array:

@@ -10,23 +10,20 @@ from leafjax.demos import FLAWS
 from leafjax.methods import METHODS
 from tasks.registry import FAMILIES, check_name
 
-# CPU-friendly PPO settings for the 2D families: fewer envs and meta-updates per rollout batch than
-# the authors' 40 / 100 (measured to learn point_nav in minutes on 2 cores; see README).
+# Why each setting is what it is: one line here, the findings in docs/experiment-log.md.
+
+# 2D families on a CPU: fewer envs and meta-updates per rollout batch than the authors' 40 / 100, to learn in minutes.
 _FAST_2D = dict(hidden=(64, 64), envs_per_task=20, n_meta=20)
 
-# GPU settings for the 3D families (horizon 100): the authors' 4x64 policy, 20 tasks per meta-batch and 40
-# episodes per task, 20 meta-updates per rollout batch (not 100) so an iteration stays short.
-# - No entropy bonus: under AdamW its constant gradient drove the policy's entropy up in every door LeaF run.
-# - The meta lr decays (cosine, to a tenth over the run) rather than stepping down at an iteration: door runs
-#   learned by iteration 50-150 and then swung (KL spikes to 0.5-1.0 at a constant rate), and a step at a
-#   fixed iteration assumes when a seed starts learning (docs/experiment-log.md).
-# - 40 episodes per task (the authors' value) halve the noise of each task's advantages.
+# 3D families on a GPU: the authors' 4x64 policy, 20 tasks per meta-batch and 40 episodes per task;
+# 20 meta-updates per rollout batch (not 100) so an iteration stays short;
+# no entropy bonus (under AdamW it drove the policy's entropy up);
+# the meta lr decays on a cosine to a tenth over the run (a step down at a fixed iteration assumes when a seed learns).
+# The door families' reward settings are their own (tasks.gripper.GripperConfig).
 _GPU_3D = dict(hidden=(64, 64, 64, 64), tasks_per_batch=20, envs_per_task=40, n_meta=20, iterations=400,
                entropy_coef=0.0, meta_lr_final=0.1)
-# The door reward pays progress to 25 cm, past the 20 cm of success: capped at 20 cm, the misses of every
-# learned door policy stopped at 18-20 cm, where the reward stopped paying (docs/experiment-log.md).
-_DOOR = dict(door_progress_cap=1.25)
 
+# The slots policy, so that adaptation picks a target; the inner loss skips the frames where the demonstrator stands still.
 _POINT_NAV_PERFECT = Config(data=DataConfig(family="point_nav", flaw="perfect"), method="leaf-metric", iterations=200,
                             policy="slots", inner_min_action=0.1, **_FAST_2D)
 
@@ -36,27 +33,16 @@ PRESETS: dict[str, tuple[Config, str]] = {
                **_FAST_2D),
         "Table 1, point_nav: LeaF from demos biased by 10 cm",
     ),
-    # The slots policy (as reacher's): meta-trained on perfect demos, the MLP copied the demos' end point, so any
-    # test-time bias over 2 cm sank it to ~5% (Fig. 4, README); with slots the adapted scores pick the nearer target.
-    # The inner loss skips the frames where the demonstrator stands still (82% of them): with a biased demo they
-    # point at neither target, and picked the wrong one at 10 cm more often than a coin would (README, Fig. 4)
     "point_nav-perfect": (
         _POINT_NAV_PERFECT,
         "Fig. 4 (and Fig. 5 with the scripted expert): point_nav from perfect demos (every method ~100% in the paper)",
     ),
-    # The same with a demonstrator at a third of the scripted expert's pace: in success after a median 24
-    # steps (p10 13, p90 37), not 7, nearer the paper's trained expert (about step 21 by its Fig. 5), so that
-    # truncation cuts the arrival off about where it did there (`experiments.expert_noise --speed`; README).
-    # Set from the arrival times (1/2: median 16; 1/4: 33, and 8% never arrive), before any run on it
+    # A demonstrator at a third of the scripted expert's pace, set from its arrival times before any run on it.
     "point_nav-perfect-slow": (
         dataclasses.replace(_POINT_NAV_PERFECT, data=dataclasses.replace(_POINT_NAV_PERFECT.data, expert_speed=1 / 3)),
         "Fig. 5 probe: point_nav from perfect demos of a demonstrator at 1/3 the expert's pace",
     ),
-    # The same pace with 10x the expert's gain (30/s): at 1/3 pace it commands its top speed on each axis
-    # until the last step's error, which it closes in one 0.1 s step (time-optimal under the per-axis bound).
-    # Its approach never slows before the goal, so a truncated demo shows how to head for the goal but not
-    # where to stop; the P-controller's approach slows in proportion to the error all the way, which BC
-    # copies and extrapolates (README, Fig. 5).  The gain is the one that makes it time-optimal, not tuned
+    # 10x the expert's gain: the gain at which the 1/3-pace demonstrator is time-optimal, not tuned.
     "point_nav-perfect-slow-direct": (
         dataclasses.replace(_POINT_NAV_PERFECT,
                             data=dataclasses.replace(_POINT_NAV_PERFECT.data, expert_speed=1 / 3, expert_gain=10.0)),
@@ -67,24 +53,18 @@ PRESETS: dict[str, tuple[Config, str]] = {
                iterations=200, **_FAST_2D),
         "Fig. 5, point_nav: demos with only their first 10 steps",
     ),
-    # 40 envs per task (the authors' value), not 20: it nearly doubled reacher's success on a training fold (README).
-    # The slots policy: with the MLP, LeaF's adapted arm stopped a random few cm off the goal (28% held out after
-    # 600 iterations); with slots it reached 62% after 150 (README). 1500 iterations, not 600: 79% held out, not 70%
-    # (training success flat near 0.80 from about 700 on). Then 200 at a tenth of the meta learning rate: training
-    # success 0.80 -> 0.86 over the first 100 (seed 0 on training fold 0 0.86 -> 0.92), 0.89 over the next, and
-    # still rising over 300 more at that rate (0.92-0.94 over 1900-2000): 2000 in all, then 300 more, fixed before
-    # iteration 2001 (held out 87.2 at 2000, about half a point per 100 since 1700): 2300 (README)
+    # 40 envs per task and the slots policy; 2300 iterations, the meta lr a tenth from 1500, once training success had plateaued.
     "reacher-biased": (
         Config(data=DataConfig(family="reacher", flaw="biased", bias=0.10), method="leaf-metric", iterations=2300,
-               meta_lr_drop_at=1500, meta_lr_drop=0.1, policy="slots", **{**_FAST_2D, "envs_per_task": 40}),
+               meta_lr_scales=((1500, 0.1),), policy="slots", **{**_FAST_2D, "envs_per_task": 40}),
         "Table 1, reacher: LeaF from demos biased by 10 cm",
     ),
     "door-gesture": (
-        Config(data=DataConfig(family="door", flaw="gesture"), method="leaf-critic", **_GPU_3D, **_DOOR),
+        Config(data=DataConfig(family="door", flaw="gesture"), method="leaf-critic", **_GPU_3D),
         "Table 2, door: LeaF from demos that hover before the goal door's handle",
     ),
     "door-mixed": (
-        Config(data=DataConfig(family="door", flaw="mixed"), method="leaf-critic", **_GPU_3D, **_DOOR),
+        Config(data=DataConfig(family="door", flaw="mixed"), method="leaf-critic", **_GPU_3D),
         "Table 2, door: LeaF (critic) from mixed demos (each perfect/biased/noisy/truncated/gesture)",
     ),
     "pick-gesture": (
@@ -92,7 +72,7 @@ PRESETS: dict[str, tuple[Config, str]] = {
         "Table 2, pick: LeaF from demos that hover 5 cm above the goal box",
     ),
     "mixed-mixed": (
-        Config(data=DataConfig(family="mixed", flaw="mixed"), method="leaf-critic", **_GPU_3D, **_DOOR),
+        Config(data=DataConfig(family="mixed", flaw="mixed"), method="leaf-critic", **_GPU_3D),
         "the mixed scene (3 doors, 3 boxes, six tasks) from mixed demos",
     ),
     "tiny": (

@@ -34,15 +34,15 @@ def check_divisible(tasks_per_batch: int, n_devices: int) -> None:
     if tasks_per_batch % n_devices:
         raise ConfigError(
             f"tasks_per_batch={tasks_per_batch} cannot be split over {n_devices} devices: choose a multiple of "
-            f"{n_devices}, or train on one device with --no-shard-tasks"
+            f"{n_devices}, or make fewer devices visible (CUDA_VISIBLE_DEVICES)"
         )
 
 
 def mesh_for(cfg) -> Mesh | None:
-    """The mesh a run shards its task batch over: every device when there are several and
-    ``cfg.shard_tasks`` is on (``tasks_per_batch`` must divide by their count); None for one device."""
+    """The mesh a run shards its task batch over: every device when there are several
+    (``tasks_per_batch`` must divide by their count); None for one device."""
     n = jax.device_count()
-    if not cfg.shard_tasks or n == 1:
+    if n == 1:
         return None
     check_divisible(cfg.tasks_per_batch, n)
     return task_mesh()

@@ -78,10 +78,14 @@ class GripperConfig:
     """The gripper families' success thresholds and reward settings (MuJoCo Playground's
     ``default_config()``); frozen and hashable, so ``tasks.registry.make`` caches on it."""
 
-    door_success: float = 0.20  # m of goal-handle displacement at which a door task succeeds
-    door_progress_cap: float = 1.0  # the door reward's progress (opening / door_success) is capped here
-    pick_radius: float = 0.02  # m: the held goal box within this of its goal location succeeds
-    placed_bonus: float = 1.0  # box reward per step while the task's success holds
+    door_success: float = 0.20
+    """m of goal-handle displacement at which a door task succeeds"""
+    door_progress_cap: float = 1.25
+    """the reward's door-progress term is paid up to this many times the success threshold ``door_success``"""
+    pick_radius: float = 0.02
+    """m: the held goal box within this of its goal location succeeds"""
+    placed_bonus: float = 1.0
+    """box reward per step while the task's success holds"""
 
 
 # Two defaults under their older names: experiments/door_misses.py and pick_grasp.py read them here.
@@ -107,7 +111,7 @@ class GripperFamily(GripperScene):
         return GripperConfig()
 
     def __init__(self, config: GripperConfig | None = None, **overrides):
-        """``overrides``: fields of the config to replace (``door_progress_cap=1.25``)."""
+        """``overrides``: fields of the config to replace (``door_progress_cap=1.0``)."""
         self.config = dataclasses.replace(config or self.default_config(), **overrides)
         super().__init__()
 

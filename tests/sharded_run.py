@@ -1,8 +1,8 @@
-"""Run by ``tests/test_sharding.py`` in a fresh process with 4 CPU devices (XLA_FLAGS set before jax
-starts): the tiny preset trained 2 iterations by ``trainer.train`` with its task batch sharded over
-the 4 devices and on one device.  Prints one JSON line: the largest differences of theta, alpha and
-phi between the two, iteration 1's metrics of each, and how often each run traced and compiled
-its train step.
+"""Run by ``tests/test_sharding.py`` in a fresh process, once with 4 CPU devices (XLA_FLAGS set before
+jax starts) and once with one: the tiny preset trained 2 iterations by ``trainer.train``, its task
+batch sharded over every device there is.  Prints one JSON line: the devices, iteration 1's metrics,
+how often the run traced and compiled its train step, and where it saved theta, alpha and phi
+(``OUT_DIR/params.npz``); with 4 devices also the sharding evidence and the indivisible batch's error.
 
     XLA_FLAGS=--xla_force_host_platform_device_count=4 python tests/sharded_run.py DATA_DIR OUT_DIR
 """
@@ -55,10 +55,6 @@ def trained_params(cfg, run_dir: Path):
     return state.params, step, {"traces": log.traces, "compiles": log.compiles}
 
 
-def max_abs_diff(a, b) -> float:
-    return max(float(np.max(np.abs(np.asarray(x) - np.asarray(y)))) for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)))
-
-
 def first_row(run_dir: Path) -> dict:
     """Iteration 1's metrics (computed before any meta-update: the rollouts and the first loss)."""
     with (run_dir / "metrics.csv").open() as f:
@@ -67,18 +63,17 @@ def first_row(run_dir: Path) -> dict:
 
 
 def main(data_dir: str, out_dir: str) -> None:
-    assert jax.device_count() == N_DEVICES, jax.devices()
+    assert jax.device_count() in (1, N_DEVICES), jax.devices()
     cfg = dataclasses.replace(get_preset("tiny"), method="leaf-metric", iterations=2, checkpoint_every=2,
                               data_dir=data_dir)  # leaf-metric: phi is not empty
-    result = {"devices": jax.device_count(), "split_spec": split_output_spec(), "indivisible": indivisible_error(cfg)}
-    runs = {}
-    for name, shard in (("sharded", True), ("one_device", False)):
-        params, step, counts = trained_params(dataclasses.replace(cfg, shard_tasks=shard), Path(out_dir) / name)
-        runs[name] = params
-        result[name] = {"step": step, **counts}
-    a, b = runs["sharded"], runs["one_device"]
-    result["max_abs_diff"] = {k: max_abs_diff(getattr(a, k), getattr(b, k)) for k in ("theta", "alpha", "phi")}
-    result["first_row"] = {name: first_row(Path(out_dir) / name) for name in runs}
+    result = {"devices": jax.device_count()}
+    if jax.device_count() == N_DEVICES:
+        result |= {"split_spec": split_output_spec(), "indivisible": indivisible_error(cfg)}
+    run_dir = Path(out_dir)
+    params, step, counts = trained_params(cfg, run_dir)
+    np.savez(run_dir / "params.npz", **{f"{k}/{i}": np.asarray(leaf) for k in ("theta", "alpha", "phi")
+                                        for i, leaf in enumerate(jax.tree.leaves(getattr(params, k)))})
+    result |= {"step": step, **counts, "first_row": first_row(run_dir), "params": str(run_dir / "params.npz")}
     print(json.dumps(result))
 
 

@@ -221,12 +221,13 @@ def test_dataset_name_changes_with_flaw_parameters():
     assert disk.dataset_name(small("biased")) != disk.dataset_name(small("biased", expert_gain=10.0))
 
 
-def test_a_field_added_later_leaves_old_dataset_names_as_they_were():
-    """At their defaults, expert_speed, bias_seed and expert_gain are not in the hash: datasets recorded
-    before them keep their folders."""
+def test_a_dataset_name_hashes_only_the_fields_off_their_defaults():
+    """A field at its default is not in the hash, so a field added at a neutral default renames no dataset."""
     cfg = small("biased")
-    old = {k: v for k, v in dataclasses.asdict(cfg).items() if k not in ("expert_speed", "bias_seed", "expert_gain")}
-    digest = hashlib.sha256(json.dumps({"schema_version": disk.SCHEMA_VERSION, **old}, sort_keys=True).encode())
+    default = dataclasses.asdict(DataConfig())
+    differ = {k: v for k, v in dataclasses.asdict(cfg).items() if v != default[k]}
+    assert differ and "expert_speed" not in differ
+    digest = hashlib.sha256(json.dumps({"schema_version": disk.SCHEMA_VERSION, **differ}, sort_keys=True).encode())
     assert disk.dataset_name(cfg) == f"point_nav-biased-{digest.hexdigest()[:10]}"
 
 

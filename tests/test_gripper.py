@@ -318,10 +318,10 @@ def test_observation_does_not_reveal_goal():
 
 
 def test_door_progress_cap_pays_the_opening_past_success_up_to_the_cap():
-    """The door reward's progress term, by hand: the goal handle 10 / 22 / 30 cm out pays 0.5 / 1 / 1
-    at the cap of 1 and 0.5 / 1.1 / 1.25 at 1.25 (weight 2); the reach term is the same for both."""
-    door, capped = make("door"), make("door", door_progress_cap=1.25)
-    assert door.door_progress_cap == 1.0 and capped.door_progress_cap == 1.25
+    """The door reward's progress term, by hand: the goal handle 10 / 22 / 30 cm out pays 0.5 / 1.1 / 1.25
+    at the family's default cap of 1.25 and 0.5 / 1 / 1 at a cap of 1 (weight 2); the reach term is the same."""
+    door, capped = make("door", door_progress_cap=1.0), make("door")
+    assert door.door_progress_cap == 1.0 and capped.door_progress_cap == G.GripperConfig().door_progress_cap == 1.25
     task = dataclasses.replace(door.sample_task(jax.random.PRNGKey(0)), goal_idx=jnp.int32(1))
     data = door.init_data(jax.random.PRNGKey(1), task)
     radius = np.hypot(*S.HANDLE_OFFSET[:2])  # the handle's distance from its hinge axis
@@ -334,13 +334,17 @@ def test_door_progress_cap_pays_the_opening_past_success_up_to_the_cap():
         assert gain == pytest.approx(extra, abs=1e-5), shift
 
 
-def test_door_progress_cap_is_refused_where_it_cannot_apply():
+def test_the_door_progress_cap_is_the_families_own_and_leaves_pick_alone():
+    """A run's family is its registry default (the cap 1.25 with doors); pick has no doors, so its
+    reward is the same at any cap."""
     from leafjax.config import Config, DataConfig
-    from leafjax.errors import ConfigError
     from leafjax.meta import family_of
 
-    assert family_of(Config(data=DataConfig(family="door"), door_progress_cap=1.25)).door_progress_cap == 1.25
-    with pytest.raises(ConfigError, match="no doors"):
-        family_of(Config(data=DataConfig(family="pick"), door_progress_cap=1.25))
-    with pytest.raises(ConfigError, match="> 0"):
-        family_of(Config(data=DataConfig(family="door"), door_progress_cap=0.0))
+    for name in ("door", "mixed"):
+        assert family_of(Config(data=DataConfig(family=name))).door_progress_cap == 1.25
+    pick, other = make("pick"), make("pick", door_progress_cap=1.0)
+    task = pick.sample_task(jax.random.PRNGKey(0))
+    data = pick.init_data(jax.random.PRNGKey(1), task)
+    lifted = data.replace(qpos=data.qpos.at[pick._box_q[task.goal_idx] + 2].add(0.05))
+    for d in (data, lifted):
+        assert float(pick.reward(d, jnp.zeros(4), task)) == float(other.reward(d, jnp.zeros(4), task))

@@ -120,6 +120,6 @@ def test_scene_file_agrees_with_the_constants_the_rewards_and_experts_use():
 
 def test_a_family_carries_its_config_overrides():
     assert make("door").config == Door.default_config() == GripperConfig()
-    capped = make("door", door_progress_cap=1.25)
-    assert capped.config == GripperConfig(door_progress_cap=1.25) and capped.door_progress_cap == 1.25
+    uncapped = make("door", door_progress_cap=1.0)
+    assert uncapped.config == GripperConfig(door_progress_cap=1.0) and uncapped.door_progress_cap == 1.0
     assert make("pick", config=GripperConfig(pick_radius=0.03)).config.pick_radius == 0.03

@@ -78,7 +78,7 @@ def test_metric_linear_by_hand():
 def test_adapted_policy_depends_on_phi(name):
     """d theta' / d phi != 0: the learned loss shapes the inner step (second order)."""
     hidden = (8,)
-    mean = make_policy(ACT, hidden, 0.1, ())
+    mean = make_policy(ACT, hidden, 0.1)
     theta = init_policy(jax.random.PRNGKey(3), OBS, ACT, hidden, 0.1, -1.0)
     loss = LOSSES[name]
     phi = loss.init(jax.random.PRNGKey(4), OBS, ACT, 8)
@@ -98,7 +98,7 @@ def test_inner_min_action_adapts_as_on_the_moving_frames_alone():
     """make_adapt(min_action=m) gives the theta' that adapting on the demo with its still frames
     masked gives, and differs from adapting on every frame."""
     hidden = (8,)
-    mean = make_policy(ACT, hidden, 0.1, ())
+    mean = make_policy(ACT, hidden, 0.1)
     theta = init_policy(jax.random.PRNGKey(3), OBS, ACT, hidden, 0.1, -1.0)
     d = demo(jax.random.PRNGKey(5))
     d = d.replace(actions=d.actions.at[1].set(0.01))  # frame 1 is still

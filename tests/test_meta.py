@@ -5,6 +5,7 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 import numpy as np
+import optax
 import pytest
 
 from leafjax import dataset
@@ -189,53 +190,40 @@ def test_meta_lr_decays_on_a_cosine_to_its_final_fraction(tiny_cfg):
         meta_lr_schedule(dataclasses.replace(cfg, meta_lr_final=1.5))
 
 
-def test_meta_lr_steps_down_from_its_iteration(setup):
-    """meta_lr_drop_at = 3, meta_lr_drop = 0.1: the factor is 1 before iteration 3 and 0.1 from it on,
-    where the updates are those of a run at a tenth of the rate (same optimiser state layout, so a
-    run written without the step-down resumes with it)."""
-    from leafjax.meta import meta_lr_factor
+def test_meta_lr_scales_step_the_rate_down_from_their_iterations(tiny_cfg):
+    """meta_lr_scales ((3, 0.1), (6, 0.5)) with n_meta 5: the rate is meta_lr up to update 14, a tenth
+    from update 15 (iteration 3's first), a twentieth from update 30; over a cosine, it scales the cosine."""
+    from leafjax.meta import meta_lr_schedule
 
+    cfg = dataclasses.replace(tiny_cfg, meta_lr=0.01, iterations=10, n_meta=5, meta_lr_scales=((3, 0.1), (6, 0.5)))
+    schedule = meta_lr_schedule(cfg)
+    np.testing.assert_allclose([schedule(c) for c in (0, 14, 15, 29, 30, 49)],
+                               [0.01, 0.01, 0.001, 0.001, 0.0005, 0.0005], rtol=1e-6)
+    cosine = meta_lr_schedule(dataclasses.replace(cfg, meta_lr_final=0.1))
+    plain = meta_lr_schedule(dataclasses.replace(cfg, meta_lr_final=0.1, meta_lr_scales=()))
+    np.testing.assert_allclose([cosine(c) for c in (14, 15, 25, 30)],
+                               [plain(14), 0.1 * plain(15), 0.1 * plain(25), 0.05 * plain(30)], rtol=1e-6)
+    for bad in (((3, 0.0),), ((0, 0.1),), ((3, 1.5),), ((6, 0.1), (3, 0.1)), ((3, 0.1), (3, 0.5))):
+        with pytest.raises(ValueError, match="meta-lr-scales"):
+            meta_lr_schedule(dataclasses.replace(cfg, meta_lr_scales=bad))
+
+
+def test_a_scaled_rate_updates_as_a_run_at_that_rate(setup):
+    """Once the optimiser has taken 3 x n_meta updates, meta_lr_scales ((3, 0.1),) gives the updates of
+    a run at a tenth of the rate (the schedule's own count alone set forward, Adam's moments fresh)."""
     cfg, family, learner, params, batch = setup
-    drop = dataclasses.replace(cfg, meta_lr_drop_at=3, meta_lr_drop=0.1)
-    assert meta_lr_factor(cfg, 5) is None
-    np.testing.assert_allclose([meta_lr_factor(drop, i) for i in (0, 2, 3, 9)], [1.0, 1.0, 0.1, 0.1])
-    dropping = Learner(drop, family)
+    dropping = Learner(dataclasses.replace(cfg, meta_lr_scales=((3, 0.1),)), family)
     tenth = Learner(dataclasses.replace(cfg, meta_lr=0.1 * cfg.meta_lr), family)
-    opt_state = learner.optimizer.init(params)
-    assert jax.tree.structure(dropping.optimizer.init(params)) == jax.tree.structure(opt_state)
-    (dropped, _), _ = jax.jit(dropping.meta_updates)(params, opt_state, batch, jnp.int32(3))
-    (slow, _), _ = jax.jit(tenth.meta_updates)(params, opt_state, batch)
+    is_count = lambda s: isinstance(s, optax.ScaleByScheduleState)
+    at = lambda state, n: jax.tree.map(lambda s: s._replace(count=jnp.int32(n)) if is_count(s) else s, state,
+                                       is_leaf=is_count)
+    opt_state = dropping.optimizer.init(params)
+    assert any(is_count(s) for s in jax.tree.leaves(opt_state, is_leaf=is_count))
+    (dropped, _), _ = jax.jit(dropping.meta_updates)(params, at(opt_state, 3 * cfg.n_meta), batch)
+    (slow, _), _ = jax.jit(tenth.meta_updates)(params, tenth.optimizer.init(params), batch)
     for a, b in zip(jax.tree.leaves(dropped), jax.tree.leaves(slow)):
         np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-8)
-    assert max(float(jnp.abs(a - b).max()) for a, b in zip(jax.tree.leaves(dropped), jax.tree.leaves(params))) > 0
-    with pytest.raises(ValueError, match="meta-lr-drop 0.0: must be in"):
-        Learner(dataclasses.replace(drop, meta_lr_drop=0.0), family)
-
-
-def test_target_kl_stops_the_meta_updates_at_the_first_start_past_it(setup):
-    """With target_kl, the result is the plain run cut at the first params whose KL from the rollout
-    policy exceeds the target (that update and the later ones not applied), with its optimiser
-    state: in the middle, and never (a target no KL reaches, or past the last update's start,
-    changes nothing).  A tenth of the meta learning rate, where this batch's KL grows update by update."""
-    cfg, family, learner, params, batch = setup
-    n = 3
-
-    def run(**kw):
-        lrn = Learner(dataclasses.replace(cfg, **{"n_meta": n, "meta_lr": 1e-3, **kw}), family)
-        state, (_, aux, _) = jax.jit(lrn.meta_updates)(params, lrn.optimizer.init(params), batch)
-        return state, np.asarray(aux["approx_kl"]), np.asarray(aux["applied"])
-
-    def close(a, b):
-        for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)):
-            np.testing.assert_allclose(x, y, rtol=1e-6, atol=1e-9)
-
-    _, kl, applied = run(n_meta=n + 1)  # kl[i]: at the params of i updates, i = 0..n
-    assert kl[0] < 1e-6 and applied.all() and np.all(np.diff(kl) > 0), kl  # 0 updates: the rollout policy
-    state, _, kept = run(target_kl=float(0.5 * (kl[1] + kl[2])))  # the third update starts past it
-    assert kept.tolist() == [True, True, False], kl
-    close(state, run(n_meta=2)[0])
-    full = run()[0]
-    for target in (0.5 * (kl[n - 1] + kl[n]), 1e9):  # kl[n] is the result's, which no update starts from
-        state, _, kept = run(target_kl=float(target))
-        assert kept.all()
-        close(state, full)
+    (early, _), _ = jax.jit(dropping.meta_updates)(params, opt_state, batch)
+    (full, _), _ = jax.jit(learner.meta_updates)(params, learner.optimizer.init(params), batch)
+    for a, b in zip(jax.tree.leaves(early), jax.tree.leaves(full)):
+        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-8)

@@ -32,7 +32,7 @@ def slots():
     layout = targets_layout(14, 2, 2)
     theta = networks.init_policy(jax.random.PRNGKey(0), 14, 2, HIDDEN, 0.5, -1.0, layout)
     theta = {**theta, "score": jax.tree.map(lambda x: x + 0.3, theta["score"])}  # scores that differ by slot
-    return layout, theta, networks.make_policy(2, HIDDEN, 0.5, (), layout)
+    return layout, theta, networks.make_policy(2, HIDDEN, 0.5, layout)
 
 
 def test_slots_mean_is_the_score_weighted_mix_of_the_slot_actions(slots):

@@ -10,7 +10,9 @@ import pytest
 from clitools import last_json, run_process
 
 from experiments import ship
+from experiments.table import config_fingerprint
 from leafjax import checkpoint
+from leafjax.config import VERSION, from_dict, to_dict, to_json
 from leafjax.errors import ConfigError, RunDirError
 from leafjax.evaluate import evaluate_runs
 from leafjax.presets import get_preset
@@ -36,6 +38,38 @@ def test_a_shipped_seed_is_its_preset_and_its_scored_count(name):
         scored["successes"], scored["control"]["successes"], scored["checkpoint_iteration"], 200)
     assert entry["fold"] == result["fold"] == 4 and not result["validation"]
     assert not (CHECKPOINTS / name / "checkpoints").exists()  # parameters only, no optimiser state
+
+
+def test_a_shipped_config_is_in_the_current_layout_and_its_manifest_fingerprint_the_presets():
+    for name, entry in MANIFEST.items():
+        text = checkpoint.config_path(CHECKPOINTS / name).read_text()
+        cfg = checkpoint.read_config(CHECKPOINTS / name)
+        assert json.loads(text)["version"] == VERSION and text == to_json(cfg), name
+        assert entry["config_fingerprint"] == config_fingerprint(get_preset(entry["cell"])), name
+
+
+def _version_1(cfg) -> dict:
+    """``cfg`` as version 1 wrote it: no version key, the removed fields at the values it behaves as."""
+    d = {k: v for k, v in to_dict(cfg).items() if k not in ("version", "meta_lr_scales")}
+    (at, factor), = cfg.meta_lr_scales or ((0, 1.0),)
+    cap = 1.25 if cfg.data.family in ("door", "mixed") else 1.0
+    return {**d, "hidden": list(cfg.hidden), "meta_lr_drop_at": at, "meta_lr_drop": factor, "target_kl": 0.0,
+            "mask_obs": [], "shard_tasks": True, "door_progress_cap": cap}
+
+
+@pytest.mark.parametrize("preset", ["reacher-biased", "door-gesture", "pick-gesture", "tiny"])
+def test_a_version_1_config_upgrades_to_its_preset(preset):
+    cfg = get_preset(preset)
+    assert from_dict(_version_1(cfg)) == cfg == from_dict(json.loads(to_json(cfg)))
+
+
+@pytest.mark.parametrize("field, value", [("target_kl", 0.2), ("mask_obs", [3]), ("shard_tasks", False),
+                                          ("door_progress_cap", 1.0)])
+def test_a_version_1_config_whose_removed_field_changed_behaviour_is_refused_naming_it(field, value):
+    with pytest.raises(ConfigError, match=f"version 1: {field}="):
+        from_dict({**_version_1(get_preset("door-gesture")), field: value})
+    with pytest.raises(ConfigError, match="newer"):
+        from_dict({**to_dict(get_preset("tiny")), "version": VERSION + 1})
 
 
 def test_verify_names_an_altered_missing_or_extra_file(tmp_path):

@@ -11,7 +11,7 @@ import pytest
 from experiments import common, ship, table
 from experiments.table import Row, Table
 from leafjax import checkpoint
-from leafjax.config import to_dict
+from leafjax.config import Config, to_dict
 from leafjax.evaluate import evaluate_runs
 from leafjax.presets import get_preset
 
@@ -149,12 +149,12 @@ def test_table2_has_the_papers_rows_and_door_mixed_is_its_preset():
 def test_a_variant_row_has_its_own_key_run_dir_and_config():
     """A second row of one method (a variant) has its own key, run dir and config over the preset's."""
     assert Row("m", "leaf-critic", {}, flaw="mixed", variant="kl").key == "leaf-critic+mixed+kl"
-    more = Row("m", "leaf-l2", {"point_nav": 1}, data={"point_nav": {"n_tasks": 70}}, config={"point_nav": {"target_kl": 0.2}},
+    more = Row("m", "leaf-l2", {"point_nav": 1}, data={"point_nav": {"n_tasks": 70}}, config={"point_nav": {"ppo_clip": 0.1}},
                variant="t70")
     plain = TINY.row("leaf-l2")
     more_cfg, base_cfg = (table.cell_config(TINY, "point_nav", r, None) for r in (more, plain))
-    assert table.config_changes(more_cfg, base_cfg) == ["data.n_tasks", "target_kl"]
-    assert more_cfg.data.n_tasks == 70 and more_cfg.target_kl == 0.2
+    assert table.config_changes(more_cfg, base_cfg) == ["data.n_tasks", "ppo_clip"]
+    assert more_cfg.data.n_tasks == 70 and more_cfg.ppo_clip == 0.1
     assert table.cell_root(TINY, "point_nav", more) != table.cell_root(TINY, "point_nav", plain)
 
 
@@ -164,13 +164,14 @@ def test_a_kept_row_is_marked_once_its_definition_changes(tmp_path, monkeypatch)
     cell = {"family": "point_nav", "key": "leaf-l2", "method": "leaf-l2", "config": table.config_fingerprint(cfg)}
     assert table.staleness(TINY, cell) is None
     assert table.config_fingerprint(dataclasses.replace(cfg, seed=3)) == cell["config"]  # seeds share a definition
-    # a field added later leaves the hash as it was at its neutral value, and changes it otherwise
-    before = {k: v for k, v in to_dict(dataclasses.replace(cfg, seed=0)).items()
-              if k not in ("validation_fold", "door_progress_cap")}
-    before["data"] = {k: v for k, v in before["data"].items() if k not in ("expert_speed", "bias_seed", "expert_gain")}
-    assert cell["config"] == hashlib.sha256(json.dumps(before, indent=2, sort_keys=True).encode()).hexdigest()[:12]
+    # the hash is of the fields that differ from the defaults: a field at its default is not in it
+    full, default = to_dict(dataclasses.replace(cfg, seed=0)), to_dict(Config())
+    differ = {k: v for k, v in full.items() if k not in ("data", "version") and v != default[k]}
+    differ["data"] = {k: v for k, v in full["data"].items() if v != default["data"][k]}
+    assert differ and differ["data"]
+    assert cell["config"] == hashlib.sha256(json.dumps(differ, indent=2, sort_keys=True).encode()).hexdigest()[:12]
     assert table.config_fingerprint(dataclasses.replace(cfg, validation_fold=0)) != cell["config"]
-    assert table.config_fingerprint(dataclasses.replace(cfg, door_progress_cap=1.25)) != cell["config"]
+    assert table.config_fingerprint(dataclasses.replace(cfg, meta_lr_scales=((2, 0.1),))) != cell["config"]
     slow = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, expert_speed=0.5))
     assert table.config_fingerprint(slow) != cell["config"]
     direct = dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, expert_gain=10.0))
