@@ -190,7 +190,7 @@ def _no_change(field_name: str, value, now) -> None:
 
 def _door_progress_cap_now(family: str) -> float:
     """The door reward's cap that ``family`` has now: its own config's (tasks.gripper.GripperConfig), 1 without doors."""
-    from tasks.registry import constructor
+    from tasks.registry import constructor  # only to read a version-1 dict: the configs sit below the families
 
     cls = constructor(family)
     return cls.default_config().door_progress_cap if getattr(cls, "n_doors", 0) else 1.0
