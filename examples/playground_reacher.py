@@ -61,7 +61,7 @@ NAME = "playground_reacher"  # its cell's name in results (experiments.seeds.BAR
 CONFIG = Config(
     data=DataConfig(family="examples.playground_reacher:reacher_hard", flaw="biased", bias=0.10),
     method="leaf-metric", policy="mlp", hidden=(64, 64), iterations=2000, tasks_per_batch=20, envs_per_task=40,
-    n_meta=20, meta_lr_drop_at=1500, meta_lr_drop=0.1,
+    n_meta=20, meta_lr_scales=((1500, 0.1),),
 )
 
 
