@@ -2,7 +2,7 @@
 
     python -m bench.meta_split [--preset point_nav-biased] [--tasks N] [--envs N] [--n-meta N]
 
-Each piece is the Learner method the train step runs (``adapt_tasks``, ``rollout_tasks``,
+Each piece is the :mod:`leafjax.leaf` function the train step runs (``adapt_tasks``, ``rollout_tasks``,
 ``meta_batch`` = linear baseline + GAE, ``meta_updates``), jitted on its own and timed on the
 same inputs: one warm-up call (compile) excluded, then the median of ``--repeats`` calls with
 ``block_until_ready``.  "step" is the trainer's whole jitted step (sampling and metrics
@@ -37,6 +37,7 @@ from bench.common import (
     timed,
 )
 from bench.rollout_ratio import raw_steps
+from leafjax import leaf
 from leafjax.meta import Learner
 from tasks.registry import make
 
@@ -48,7 +49,8 @@ def measure(name: str, learner: Learner, train_set, repeats: int, results: Resul
     """Median seconds of every piece and of the whole step of one learner; each also a row of ``results``."""
     state = learner.init_state(0)
     key_tasks, key_roll = jax.random.split(jax.random.fold_in(state.key, 0))
-    tasks, demos, perfect = jax.jit(learner.sample_tasks)(train_set, key_tasks)
+    cfg = learner.cfg
+    tasks, demos, perfect = jax.jit(lambda d, k: leaf.sample_tasks(cfg, d, k))(train_set, key_tasks)
     out = {}
 
     def run(piece, fn, *args):
@@ -58,10 +60,11 @@ def measure(name: str, learner: Learner, train_set, repeats: int, results: Resul
               flush=True)
         return value
 
-    thetas = run("adapt", learner.adapt_tasks, state.params, demos)
-    traj, _ = run("rollout", learner.rollout_tasks, thetas, state.params.theta, tasks, key_roll)  # as the step
-    batch = run("gae", learner.meta_batch, demos, perfect, traj)
-    run("updates", learner.meta_updates, state.params, state.opt_state, batch)
+    thetas = run("adapt", lambda *a: leaf.adapt_tasks(learner, *a), state.params, demos)
+    traj, _ = run("rollout", lambda *a: leaf.rollout_tasks(learner, *a, cfg.envs_per_task), thetas,  # as the step
+                  state.params.theta, tasks, key_roll)
+    batch = run("gae", lambda *a: leaf.meta_batch(cfg, *a), demos, perfect, traj)
+    run("updates", lambda *a: leaf.meta_updates(learner, leaf.ppo_loss, *a), state.params, state.opt_state, batch)
     n_steps = env_steps(learner.cfg, learner.family)
     whole = time_train_step(learner, train_set, repeats=repeats)
     out["step"], out["sum"] = whole["step_s"], sum(out[p] for p in PIECES)

@@ -31,8 +31,8 @@ from experiments.common import (
     write,
 )
 from leafjax import checkpoint, progress
+from leafjax.algorithms import algorithm
 from leafjax.config import canonical_json, identity, to_dict
-from leafjax.methods import get_method
 from leafjax.plots import read_metrics, table_bars
 from leafjax.presets import get_preset
 
@@ -168,7 +168,7 @@ def eval_cell(table: Table, family: str, row: Row, seeds, episodes: int, iterati
             "policy": cfg.policy, "config": config_fingerprint(cfg), "stale": None,
             "paper": row.paper.get(family, "-"), "init_from": row.init_from.get(family),
             "device": " + ".join(record["devices"]), "eval_device": device(), "train_wall_s": train_wall(root, record),
-            "iterations": cfg.iterations if get_method(cfg.method).meta_learned else None, "checkpoint_iterations": reached,
+            "iterations": cfg.iterations if algorithm(cfg.method).meta_learned else None, "checkpoint_iterations": reached,
             "run_dirs": [str(d) for d in dirs], **aggregate(results)}
 
 

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import jax
 import jax.numpy as jnp
-import optax
 
 from leafjax import checkpoint, progress
+from leafjax.algorithms import algorithm
 from leafjax.dataset import N_FOLDS, dataset_path, load_fold, read_metadata
 from leafjax.demos import bias_as_trained
 from leafjax.errors import ConfigError
@@ -41,41 +41,9 @@ def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, flo
     return max(0.0, centre - half), min(1.0, centre + half)
 
 
-def behaviour_cloning(learner: Learner, demos: Demos, key: jax.Array, steps: int):
-    """A policy trained from scratch on ``demos`` [K, T, ...] with Adam on the masked L2 loss."""
-    cfg = learner.cfg
-    theta = learner.init_params(key).theta
-    flat = jax.tree.map(lambda x: x.reshape(-1, *x.shape[2:]), demos)
-    opt = optax.adam(cfg.bc_lr)
-    loss = lambda th: learner.bc_loss(th, flat)
-
-    def step(carry, _):
-        th, state = carry
-        grads = jax.grad(loss)(th)
-        updates, state = opt.update(grads, state, th)
-        return (optax.apply_updates(th, updates), state), None
-
-    (theta, _), _ = jax.lax.scan(step, (theta, opt.init(theta)), None, length=steps)
-    return theta
-
-
 def adapted_theta(learner: Learner, params, demos: Demos, inner_steps: int, key: jax.Array):
-    """The policy a method produces from one task's demos."""
-    kind = learner.method.kind
-    if kind == "bc-few":
-        return behaviour_cloning(learner, demos, key, learner.cfg.bc_steps if inner_steps else 0)
-    if kind == "bc-many":
-        return params.theta
-    return learner.adapt(params, demos, inner_steps)
-
-
-def describe_adaptation(learner: Learner, inner_steps: int) -> str:
-    kind = learner.method.kind
-    if kind == "bc-few":
-        return f"{learner.cfg.bc_steps if inner_steps else 0} Adam steps of BC from scratch on the task's demos"
-    if kind == "bc-many":
-        return "none: one BC policy for every task"
-    return f"{inner_steps} meta-learned SGD steps on the task's demos"
+    """The policy the run's method makes from one task's demos ``[K, T, ...]`` (:mod:`leafjax.algorithms`)."""
+    return algorithm(learner.cfg.method).adapt(learner, params, demos, inner_steps, key)
 
 
 def episode_fn(learner: Learner, n_tasks: int, episodes: int, counts: tuple[int, ...]):
@@ -140,9 +108,10 @@ def checkpoint_dir(run_dir, step: int) -> Path:
 
 
 def restore_params(learner: Learner, run_dirs, cfgs, log=print):
-    """The runs' meta-parameters, stacked on a leading seed axis (None for bc-few: it has none), and
+    """The runs' meta-parameters, stacked on a leading seed axis (None for a method that trains none,
+    bc-few), and
     the iteration of the checkpoint each came from."""
-    if learner.method.kind == "bc-few":
+    if not algorithm(learner.cfg.method).trains:
         return None, [None] * len(run_dirs)
     states, used = [], []
     for d, c in zip(run_dirs, cfgs):
@@ -184,11 +153,12 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
         raise ConfigError(f"--episodes {episodes}: must be at least 1")
     family = family_of(cfg)
     learner = learner_for(cfg)
+    alg = algorithm(cfg.method)
     counts = tuple(cfg.inner_steps if k is None else k for k in steps)
     if not counts:
         raise ConfigError("--inner-steps: give at least one count")
     for k in counts:
-        if not 0 <= k <= cfg.inner_steps and learner.method.meta_learned:
+        if not 0 <= k <= cfg.inner_steps and alg.meta_learned:
             raise ConfigError(f"--inner-steps {k}: the run meta-learned rates for 0..{cfg.inner_steps} steps")
 
     params, used = restore_params(learner, run_dirs, cfgs, log)
@@ -218,7 +188,7 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
                 "tasks": demo_set.n_tasks,
                 "bias_as_trained": as_trained,
                 "inner_steps": k,
-                "adaptation": describe_adaptation(learner, k),
+                "adaptation": alg.describe(cfg, k),
                 "checkpoint_iteration": used[i],
                 "train_seed": c.seed,
                 "seed": seed,

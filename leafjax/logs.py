@@ -2,7 +2,7 @@
 
 Every row of ``metrics.csv`` is also written as TensorBoard scalars into the run directory, at the
 meta-iteration as the step; ``tensorboard --logdir runs`` shows every run below ``runs/``.  The
-tags group the metrics of :meth:`leafjax.meta.Learner.make_train_step` by kind.
+tags group the metrics of :func:`leafjax.leaf.make_outer_step` by kind.
 """
 
 from __future__ import annotations

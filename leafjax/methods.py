@@ -1,4 +1,5 @@
-"""The methods a run can train and evaluate, by name."""
+"""The methods a run can train and evaluate, by name: each a kind of algorithm (what training and
+evaluation do: :mod:`leafjax.algorithms`), an adaptation loss and the tasks it meta-trains on."""
 
 from __future__ import annotations
 
@@ -10,14 +11,10 @@ from tasks.registry import check_name
 @dataclass(frozen=True)
 class Method:
     name: str
-    kind: str  # leaf | meta-imitation | bc-few | bc-many
+    kind: str  # a key of leafjax.algorithms.ALGORITHMS: leaf | meta-imitation | bc-few | bc-many
     loss: str | None  # adaptation loss of the inner loop (meta-learned kinds)
     description: str
     region: str = "all"  # "left": meta-train only on tasks whose goal lies in the left half (x < 0)
-
-    @property
-    def meta_learned(self) -> bool:
-        return self.kind in ("leaf", "meta-imitation")
 
 
 METHODS: dict[str, Method] = {

@@ -16,6 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from leafjax import checkpoint, health, plots, progress, runlock, sharding
+from leafjax.algorithms import algorithm
 from leafjax.config import Config
 from leafjax.dataset import N_FOLDS, dataset_path, has_perfect_demos, load_folds
 from leafjax.errors import ConfigError, DemoError
@@ -40,8 +41,8 @@ def training_set(learner: Learner, cfg: Config) -> DemoSet:
     family = learner.family
     path = dataset_path(cfg, family)
     train_set = select_region(load_folds(path, train_folds(cfg), family), learner.method.region)
-    if learner.method.kind == "meta-imitation" and not has_perfect_demos(train_set):
-        raise DemoError(f"{path}: field 'perfect.obs': meta-imitation needs perfect demos")
+    if algorithm(cfg.method).needs_perfect and not has_perfect_demos(train_set):
+        raise DemoError(f"{path}: field 'perfect.obs': {cfg.method} needs perfect demos")
     return train_set
 
 
@@ -139,18 +140,19 @@ def fold_in_seeds(keys: jax.Array, i) -> jax.Array:
 
 
 def jit_train_step(learner: Learner, train_set: DemoSet, mesh=None):
-    """``step(state, keys) -> (state, metrics)``: the seed-vmapped train step, jitted with its state
-    donated; with a mesh, the task batch is sharded over it and everything else is replicated
-    (:mod:`leafjax.sharding`).
+    """``step(state, keys) -> (state, metrics)``: the method's train step (:mod:`leafjax.algorithms`),
+    vmapped over seeds and jitted with its state donated; with a mesh, the task batch is sharded over
+    it and everything else is replicated (:mod:`leafjax.sharding`).
 
     The training demos are an argument of the jitted function, not a closed-over constant, which
     jit would embed in the program (18.7 MB of HLO for point_nav's 800 training tasks; ~7 s of
     a ~34 s compile on 2 CPU cores).
     """
-    shard = sharding.task_constraint(mesh)
+    one_seed = algorithm(learner.cfg.method).make_train_step(learner.cfg, learner.family,
+                                                            sharding.task_constraint(mesh))
 
     def train_step(state, keys, data):
-        return jax.vmap(learner.make_train_step(data, shard))(state, keys)
+        return jax.vmap(one_seed, (0, 0, None))(state, keys, data)
 
     jitted = jax.jit(train_step, donate_argnums=0, **sharding.jit_kwargs(mesh))
     train_set = sharding.replicate(train_set, mesh)  # placed once, not copied at every call
@@ -215,7 +217,8 @@ def train_locked(learner: Learner, train_set: DemoSet, cfgs: list[Config], run_d
     seeds = [c.seed for c in cfgs]
     for c, d in zip(cfgs, run_dirs):
         checkpoint.write_config(d, c)
-    if not learner.method.meta_learned and learner.method.kind != "bc-many":
+    alg = algorithm(cfg.method)
+    if not alg.trains:
         if not quiet:
             print(f"{cfg.method} has no meta-training: eval.py trains it on each task's demos")
         return [{} for _ in seeds]
@@ -225,9 +228,9 @@ def train_locked(learner: Learner, train_set: DemoSet, cfgs: list[Config], run_d
         checkpoint.set_aside_newer(mgr, start)
     if start:  # said even with --quiet: a resumed run must never pass for a fresh one
         print(f"resuming {', '.join(map(str, run_dirs))} from iteration {start}")
-    if learner.method.kind == "bc-many":
+    if not alg.meta_learned:  # fitted once, no iterations
         if not start:
-            fitted = jax.jit(jax.vmap(learner.make_bc_many(train_set)))(stack(states))
+            fitted = jax.jit(jax.vmap(alg.make_fit(learner, train_set)))(stack(states))
             for mgr, s in zip(mgrs, unstack(fitted, len(seeds))):
                 checkpoint.save(mgr, s)
         return [{} for _ in seeds]

@@ -13,7 +13,7 @@ from pathlib import Path
 from clitools import ROOT
 
 PACKAGES = ("leafjax", "tasks")
-CORE = ("types", "networks", "losses", "adapt", "ppo", "rollout", "meta")  # and the algorithm modules
+CORE = ("types", "networks", "losses", "adapt", "ppo", "rollout", "meta", "leaf", "meta_imitation", "bc", "algorithms")
 OUTER = ("cli", "cli_train", "cli_eval", "presets", "trainer", "checkpoint", "logs", "dataset", "runs", "convert",
          "interop", "api", "evaluate", "video")
 # the bottom of the core: these import, of leafjax, only the pure types (rollout the policy's log-density too)

@@ -6,7 +6,7 @@ import jax
 import pytest
 from compile_log import OPTIMISED
 
-from leafjax import dataset, evaluate
+from leafjax import dataset, evaluate, leaf
 from leafjax.dataset import dataset_path
 from leafjax.meta import Learner
 from leafjax.presets import get_preset
@@ -35,11 +35,11 @@ def test_point_nav_perfect_learns(tmp_path):
     path = dataset_path(cfg, family)
     train_set = dataset.load_folds(path, train_folds(cfg), family)
     heldout = dataset.load_fold(path, cfg.heldout_fold, family)
-    step = jax.jit(learner.make_train_step(train_set), compiler_options=OPTIMISED)
+    step = jax.jit(leaf.make_train_step(cfg, family), compiler_options=OPTIMISED)
     state = learner.init_state(cfg.seed)
     successes = []
     for it in range(ITERATIONS):
-        state, metrics = step(state, jax.random.fold_in(state.key, it))
+        state, metrics = step(state, jax.random.fold_in(state.key, it), train_set)
         successes.append(float(metrics["train_success"]))
 
     def heldout_rates(params):

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from leafjax import dataset
+from leafjax import dataset, leaf, meta_imitation
 from leafjax.dataset import dataset_path
 from leafjax.meta import Learner
 from leafjax.rollout import rollout
@@ -41,14 +41,14 @@ def setup(tiny_cfg, fold0):
     thetas = jax.jit(jax.vmap(learner.adapt, (None, 0, None)), static_argnums=2)(params, dem, cfg.inner_steps)
     roll = lambda th, t, k: rollout(family, learner.policy_mean, th, t, k, 3)
     traj = jax.jit(jax.vmap(roll))(thetas, task, jax.random.split(jax.random.PRNGKey(1), 2))
-    adv = jax.jit(jax.vmap(learner.advantages))(traj)
+    adv = jax.jit(jax.vmap(lambda t: leaf.advantages(cfg, t)))(traj)
     batch = MetaBatch(demos=dem, obs=traj.obs, actions=traj.actions, logp_old=traj.logp, advantages=adv,
                       perfect=jax.tree.map(lambda x: x[idx], fold0.perfect))
     return cfg, family, learner, params, batch
 
 
-def meta_grad(learner, params, batch):
-    return jax.jit(jax.grad(lambda p, b: learner.outer_loss(p, b)[0]))(params, batch)
+def meta_grad(learner, params, batch, outer_loss=leaf.ppo_loss):
+    return jax.jit(jax.grad(lambda p, b: outer_loss(learner, p, b)[0]))(params, batch)
 
 
 def test_meta_gradient_reaches_theta_alpha_phi(setup):
@@ -109,12 +109,13 @@ def test_one_inner_step_is_sgd_with_alpha(setup):
 def tiny_step(tiny_cfg, fold0):
     """The tiny preset's learner, its train step on fold 0, and that step jitted as the trainer jits
     it (state donated): one trace and compile for the two tests that run it."""
-    learner = Learner(tiny_cfg, make(tiny_cfg.data.family))
-    step = learner.make_train_step(fold0)
-    return learner, step, jax.jit(step, donate_argnums=0)
+    family = make(tiny_cfg.data.family)
+    step = leaf.make_train_step(tiny_cfg, family)
+    on_fold0 = lambda state, key: step(state, key, fold0)
+    return Learner(tiny_cfg, family), on_fold0, jax.jit(step, donate_argnums=0)
 
 
-def test_train_step_vmaps_over_a_seed_axis(tiny_step):
+def test_train_step_vmaps_over_a_seed_axis(tiny_step, fold0):
     """Several seeds in one call: vmap(train_step) over stacked states equals one run per seed."""
     learner, step, one_step = tiny_step
     states = [learner.init_state(s) for s in (0, 1)]
@@ -122,18 +123,18 @@ def test_train_step_vmaps_over_a_seed_axis(tiny_step):
     stacked = jax.tree.map(lambda *x: jnp.stack(x), *states)
     both, metrics = jax.jit(jax.vmap(step))(stacked, keys)
     for i, s in enumerate(states):
-        one, m = one_step(s, keys[i])
+        one, m = one_step(s, keys[i], fold0)
         np.testing.assert_allclose(metrics["loss_last"][i], m["loss_last"], rtol=1e-4, atol=1e-6)
         for a, b in zip(jax.tree.leaves(one.params), jax.tree.leaves(both.params)):
             np.testing.assert_allclose(a, b[i], rtol=1e-4, atol=1e-6)
 
 
-def test_train_step_compiles_once(tiny_step):
+def test_train_step_compiles_once(tiny_step, fold0):
     """No retrace after the first iteration (a weak-typed leaf in the initial state once caused one)."""
     learner, _, step = tiny_step
     state = learner.init_state(0)
     for it in range(3):
-        state, _ = step(state, jax.random.fold_in(state.key, it))
+        state, _ = step(state, jax.random.fold_in(state.key, it), fold0)
     assert step._cache_size() == 1
 
 
@@ -142,8 +143,8 @@ def test_meta_imitation_gradient_reaches_the_linear_loss(setup):
     cfg, family, _, _, batch = setup
     learner = Learner(dataclasses.replace(cfg, method="meta-imitation"), family)
     params = learner.init_params(jax.random.PRNGKey(2))
-    loss, _ = learner.outer_loss(params, batch)
-    g = meta_grad(learner, params, batch)
+    loss, _ = meta_imitation.imitation_loss(learner, params, batch)
+    g = meta_grad(learner, params, batch, meta_imitation.imitation_loss)
     n = norms({"theta": g.theta, "alpha": g.alpha, "phi": g.phi})
     assert np.isfinite(float(loss)) and all(v > 1e-8 for v in n.values()), n
 
@@ -154,14 +155,13 @@ def test_meta_imitation_learns_the_same_with_any_env_count(tiny_cfg, fold0):
     family = make(tiny_cfg.data.family)
     params = []
     for envs in (2, 6):
-        learner = Learner(dataclasses.replace(tiny_cfg, method="meta-imitation", envs_per_task=envs), family)
-        assert learner.rollout_envs == 1
-        state = learner.init_state(0)
-        state, _ = jax.jit(learner.make_train_step(fold0))(state, jax.random.fold_in(state.key, 0))
+        cfg = dataclasses.replace(tiny_cfg, method="meta-imitation", envs_per_task=envs)
+        state = Learner(cfg, family).init_state(0)
+        step = jax.jit(meta_imitation.make_train_step(cfg, family))
+        state, _ = step(state, jax.random.fold_in(state.key, 0), fold0)
         params.append(state.params)
     for a, b in zip(*map(jax.tree.leaves, params)):
         np.testing.assert_allclose(a, b, rtol=1e-6, atol=1e-7)
-    assert Learner(dataclasses.replace(tiny_cfg, method="leaf-metric", envs_per_task=6), family).rollout_envs == 6
 
 
 def test_log_std_is_clipped_and_stops_there():
@@ -203,8 +203,9 @@ def test_meta_lr_steps_down_from_its_iteration(setup):
     tenth = Learner(dataclasses.replace(cfg, meta_lr=0.1 * cfg.meta_lr), family)
     opt_state = learner.optimizer.init(params)
     assert jax.tree.structure(dropping.optimizer.init(params)) == jax.tree.structure(opt_state)
-    (dropped, _), _ = jax.jit(dropping.meta_updates)(params, opt_state, batch, jnp.int32(3))
-    (slow, _), _ = jax.jit(tenth.meta_updates)(params, opt_state, batch)
+    updates = lambda lrn, *args: leaf.meta_updates(lrn, leaf.ppo_loss, *args)
+    (dropped, _), _ = jax.jit(lambda *a: updates(dropping, *a))(params, opt_state, batch, jnp.int32(3))
+    (slow, _), _ = jax.jit(lambda *a: updates(tenth, *a))(params, opt_state, batch)
     for a, b in zip(jax.tree.leaves(dropped), jax.tree.leaves(slow)):
         np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-8)
     assert max(float(jnp.abs(a - b).max()) for a, b in zip(jax.tree.leaves(dropped), jax.tree.leaves(params))) > 0
@@ -222,7 +223,8 @@ def test_target_kl_stops_the_meta_updates_at_the_first_start_past_it(setup):
 
     def run(**kw):
         lrn = Learner(dataclasses.replace(cfg, **{"n_meta": n, "meta_lr": 1e-3, **kw}), family)
-        state, (_, aux, _) = jax.jit(lrn.meta_updates)(params, lrn.optimizer.init(params), batch)
+        updates = jax.jit(lambda *a: leaf.meta_updates(lrn, leaf.ppo_loss, *a))
+        state, (_, aux, _) = updates(params, lrn.optimizer.init(params), batch)
         return state, np.asarray(aux["approx_kl"]), np.asarray(aux["applied"])
 
     def close(a, b):
