@@ -109,8 +109,7 @@ def checkpoint_dir(run_dir, step: int) -> Path:
 
 def restore_params(learner: Learner, run_dirs, cfgs, log=print):
     """The runs' meta-parameters, stacked on a leading seed axis (None for a method that trains none,
-    bc-few), and
-    the iteration of the checkpoint each came from."""
+    bc-few), and the iteration of the checkpoint each came from."""
     if not algorithm(learner.cfg.method).trains:
         return None, [None] * len(run_dirs)
     states, used = [], []
