@@ -227,8 +227,8 @@ def test_nonfinite_flags_name_each_quantity():
 def poison_theta(restore_seeds):
     """``trainer.restore_seeds`` whose restored states have a NaN in theta's first array."""
 
-    def restore(learner, cfgs, mgrs):
-        states, start = restore_seeds(learner, cfgs, mgrs)
+    def restore(learner, cfgs, run_dirs, mgrs):
+        states, start = restore_seeds(learner, cfgs, run_dirs, mgrs)
         poison = lambda s: s.replace(params=s.params.replace(theta=jax.tree.map(
             lambda x: x.at[(0,) * x.ndim].set(jnp.nan), s.params.theta)))
         return [poison(s) for s in states], start
