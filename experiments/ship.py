@@ -3,6 +3,7 @@
     python -m experiments.ship --preset door-gesture   # results/runs/recipes/P/seedS -> checkpoints/P/seedS
     python -m experiments.ship SRC DEST                # any folder of seed* run dirs, or one run dir
     python -m experiments.ship --verify                # every file against checkpoints/MANIFEST.json
+    python -m experiments.ship --recount [CELL ...]    # each seed evaluated again against its shipped count
 
 A shipped run dir holds config.json, metrics.csv, learning_curve.png and ``params/``: theta, alpha and
 phi of the checkpoint eval.py would use, and its iteration (no optimiser state, so it evaluates exactly
@@ -19,7 +20,7 @@ import shutil
 from pathlib import Path
 
 from leafjax import checkpoint, plots
-from leafjax.evaluate import learner_for
+from leafjax.evaluate import evaluate_runs_at_steps, learner_for
 from leafjax.runs import latest_params
 
 CHECKPOINTS = Path("checkpoints")
@@ -100,6 +101,31 @@ def verify(root: Path = CHECKPOINTS) -> list[str]:
     return problems
 
 
+TOLERANCE = 3  # episodes: a shipped seed evaluated again (another machine, say) must give its count within this
+
+
+def recount(cells: list[str] | None = None, root: Path = CHECKPOINTS) -> list[dict]:
+    """Each shipped seed (of ``cells``, or all) evaluated again as its count was made: its fold, its
+    episodes, adapted and with no inner step, one program per cell; each row with the manifest's counts."""
+    runs = read_manifest(root)["runs"]
+    by_cell: dict[str, list[str]] = {}
+    for name, entry in runs.items():
+        if cells is None or entry["cell"] in cells:
+            by_cell.setdefault(entry["cell"], []).append(name)
+    rows = []
+    for cell, names in by_cell.items():
+        first = runs[names[0]]
+        adapted, control = evaluate_runs_at_steps([root / n for n in names], [None, 0], fold=first["fold"],
+                                                  episodes=first["episodes"], log=lambda *_: None)
+        for name, a, c in zip(names, adapted, control):
+            entry = runs[name]
+            rows.append({"run": name, "successes": a["successes"], "shipped": entry["successes"],
+                         "control": c["successes"], "shipped_control": entry["control_successes"],
+                         "within": abs(a["successes"] - entry["successes"]) <= TOLERANCE
+                         and abs(c["successes"] - entry["control_successes"]) <= TOLERANCE})
+    return rows
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m experiments.ship", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -107,7 +133,15 @@ def main(argv=None) -> int:
     p.add_argument("dest", type=Path, nargs="?")
     p.add_argument("--preset", help="ship the seeds results/seeds/P.json scored, into checkpoints/P/")
     p.add_argument("--verify", action="store_true", help="check checkpoints/ against its MANIFEST.json")
+    p.add_argument("--recount", nargs="*", metavar="CELL", help="evaluate the shipped seeds (of these cells, or all) "
+                   f"again and compare with the manifest's counts (within {TOLERANCE} episodes)")
     args = p.parse_args(argv)
+    if args.recount is not None:
+        rows = recount(args.recount or None)
+        for r in rows:
+            print(f"{r['run']}: {r['successes']} (shipped {r['shipped']}), theta alone {r['control']} "
+                  f"(shipped {r['shipped_control']}){'' if r['within'] else '  <- off by more than ' + str(TOLERANCE)}")
+        return 0 if all(r["within"] for r in rows) else 1
     if args.verify:
         problems = verify()
         print("\n".join(problems) or f"{len(read_manifest(CHECKPOINTS)['runs'])} run dirs match {CHECKPOINTS / MANIFEST}")

@@ -84,8 +84,9 @@ def learning_curve(run_dir, out=None) -> Path:
 
 def table_bars(payload: dict, out, title: str | None = None) -> Path:
     """A bar chart of a paper table (``results/NAME.json``): per family, each row's mean success (ours,
-    with its pooled 95% interval) beside the paper's (where the paper has one)."""
-    rows = payload["rows"]
+    with its pooled 95% interval) beside the paper's (where the paper has one); rows not measured yet
+    (``measured`` false) are left out."""
+    rows = [r for r in payload["rows"] if r.get("measured", True)]
     title = title or payload.get("title", Path(out).stem)
     families = list(dict.fromkeys(r["family"] for r in rows))
     plt = _pyplot()

@@ -14,7 +14,7 @@ from experiments.table import config_fingerprint
 from leafjax import checkpoint
 from leafjax.config import VERSION, from_dict, to_dict, to_json
 from leafjax.errors import ConfigError, RunDirError
-from leafjax.evaluate import evaluate_runs
+from leafjax.evaluate import evaluate_runs, evaluate_runs_at_steps
 from leafjax.presets import get_preset
 from leafjax.trainer import train, train_checked
 
@@ -134,3 +134,20 @@ def test_eval_py_gives_a_shipped_point_nav_seed_its_count():
     r = run_process("eval.py", CHECKPOINTS / name, "--episodes", "200", "--quiet")
     assert r.returncode == 0, r.stderr[-2000:]
     assert abs(last_json(r.stdout)["successes"] - MANIFEST[name]["successes"]) <= 3
+
+
+def test_recount_compares_each_shipped_seed_with_its_count(shipped_tiny, tmp_path):
+    """--recount evaluates a shipped seed as its count was made and says when it is off by more than 3."""
+    cfg, _, shipped = shipped_tiny
+    root = tmp_path / "checkpoints"
+    shutil.copytree(shipped, root / "tiny" / "seed0")
+    (adapted,), (alone,) = evaluate_runs_at_steps([root / "tiny" / "seed0"], [None, 0], fold=4, episodes=8,
+                                                  log=lambda *_: None)
+    entry = {"cell": "tiny", "seed": 0, "fold": 4, "episodes": 8, "successes": adapted["successes"],
+             "control_successes": alone["successes"]}
+    ship.write_manifest(root, {"runs": {"tiny/seed0": entry}})
+    assert [r["within"] for r in ship.recount(root=root)] == [True]
+    off = {**entry, "successes": adapted["successes"] + 4 if adapted["successes"] <= 4 else adapted["successes"] - 4}
+    ship.write_manifest(root, {"runs": {"tiny/seed0": off}})
+    assert [r["within"] for r in ship.recount(root=root)] == [False]
+    assert ship.recount(["another-cell"], root=root) == []
