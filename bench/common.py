@@ -113,7 +113,7 @@ def demo_set(cfg, n_tasks: int):
 
 def start_state(learner, mesh=None, run_dir=None):
     """``train.py``'s starting state for ``learner.cfg`` as one seed, placed on ``mesh``: with
-    ``init_from``, theta from that run; with ``warm_start``, from the stage trained in ``run_dir``."""
+    ``warm_start``, from the stage trained in ``run_dir``."""
     from leafjax import sharding
     from leafjax.start import initial_state
     from leafjax.types import stack

@@ -117,7 +117,7 @@ def train_until(cfg, args, clock: Clock, results: Results) -> dict:
           flush=True)
     ready = clock.wall
     train_set = training_set(learner, cfg)
-    success = heldout_success_fn(learner, dataset.load_fold(data["path"], cfg.heldout_fold, family), args.episodes)
+    success = heldout_success_fn(learner, dataset.load_fold(data["path"], dataset.HELDOUT_FOLD, family), args.episodes)
     mesh = sharding.mesh_for(cfg)
     stage_dir = Path(tempfile.mkdtemp(prefix="leafjax-tts-"))
     if cfg.warm_start:  # the recipe's first stage, timed with the rest (trained as train.py does)
@@ -238,7 +238,7 @@ def main(argv=None):
         results = Results(name, args.out, preset=args.preset, row=args.row, target=args.target, episodes=args.episodes,
                           eval_every=args.eval_every, config=dataclasses.asdict(cfg))
         print(f"device {device_name()} x {jax.device_count()}; {args.preset} ({cfg.method}, {cfg.iterations} "
-              f"iterations at most, {args.max_seconds:.0f} s cap); held-out fold {cfg.heldout_fold}", flush=True)
+              f"iterations at most, {args.max_seconds:.0f} s cap); held-out fold {dataset.HELDOUT_FOLD}", flush=True)
         summary = train_until(cfg, args, clock, results)
     results.meta["summary"] = summary
     if summary["reached"]:

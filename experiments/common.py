@@ -32,7 +32,7 @@ def adapted_episodes(run_dir, episodes: int, measure, demos_path=None, fold=None
     import jax.numpy as jnp
 
     from leafjax.checkpoint import read_config
-    from leafjax.dataset import load_fold
+    from leafjax.dataset import HELDOUT_FOLD, load_fold
     from leafjax.evaluate import adapted_theta, eval_dataset, learner_for, restore_params
     from leafjax.rollout import rollout
 
@@ -41,7 +41,7 @@ def adapted_episodes(run_dir, episodes: int, measure, demos_path=None, fold=None
     params, _ = restore_params(learner, [run_dir], [cfg], log=lambda *_: None)
     params = jax.tree.map(lambda x: x[0], params)  # None for bc-few: adapted_theta fits from scratch
     data = load_fold(eval_dataset(cfg, learner.family, demos_path),
-                     cfg.heldout_fold if fold is None else fold, learner.family)
+                     HELDOUT_FOLD if fold is None else fold, learner.family)
     steps = cfg.inner_steps if inner_steps is None else inner_steps
 
     def one(i, key):

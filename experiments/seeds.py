@@ -26,6 +26,7 @@ from experiments.cells import config_fingerprint, read_train_record, train_recor
 from experiments.common import aggregate, device, record_dataset
 from leafjax import progress
 from leafjax.config import Config
+from leafjax.dataset import HELDOUT_FOLD
 from leafjax.evaluate import evaluate_runs_at_steps
 from leafjax.presets import get_preset, with_method
 from leafjax.runs import run_config_changes
@@ -108,7 +109,7 @@ def verdict(preset: str, seeds: list[dict]) -> dict:
 def evaluate(name: str, dirs: list[Path], cfg: Config, episodes: int, root: Path) -> dict:
     """Each seed of cell ``name`` once on the fold it is scored on, adapted and with no inner step, in one
     program; the bar is the preset's method's (a baseline's row is reported against none)."""
-    fold = cfg.heldout_fold if cfg.validation_fold is None else cfg.validation_fold
+    fold = HELDOUT_FOLD if cfg.validation_fold is None else cfg.validation_fold
     adapted, control = evaluate_runs_at_steps(dirs, [None, 0], fold=fold, episodes=episodes, log=lambda *_: None)
     seeds = [seed_record(a, c) for a, c in zip(adapted, control)]
     record = read_train_record(root) or {}

@@ -15,6 +15,9 @@ import jax.numpy as jnp
 
 from leafjax.types import Demos, MetaParams, moving_frames
 
+INNER_LR = 0.05  # the value every per-parameter inner learning rate alpha starts at
+INNER_GRAD_CLIP = 1.0  # global-norm clip of each inner gradient
+
 if TYPE_CHECKING:
     from leafjax.losses import AdaptationLoss
 

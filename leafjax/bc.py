@@ -2,7 +2,7 @@
 
 bc-few fits a fresh policy to each evaluated task's own demos (full batch, ``bc_steps`` steps);
 bc-many fits one policy before evaluation to minibatches of every training demo step
-(``bc_many_steps`` steps of ``bc_batch`` steps each) and evaluates it unadapted.
+(``BC_MANY_STEPS`` steps of ``BC_BATCH`` steps each) and evaluates it unadapted.
 """
 
 from __future__ import annotations
@@ -15,6 +15,10 @@ from leafjax.config import Config
 from leafjax.losses import l2_value
 from leafjax.meta import Learner
 from leafjax.types import Demos, DemoSet, MetaParams, TrainState
+
+BC_LR = 3e-3  # Adam's learning rate of both baselines
+BC_MANY_STEPS = 3000  # bc-many: Adam steps on minibatches of every training demo
+BC_BATCH = 2048  # bc-many: demo steps per minibatch
 
 
 def cloning_loss(policy_mean, theta, demos: Demos) -> jax.Array:
@@ -47,7 +51,7 @@ def adapt_few(learner: Learner, params: MetaParams | None, demos: Demos, inner_s
     (``bc_steps`` steps; none when ``inner_steps`` is 0)."""
     cfg = learner.cfg
     flat = flat_steps(demos, 2)
-    return fit(learner.policy_mean, cfg.bc_lr, learner.init_params(key).theta, lambda _: flat,
+    return fit(learner.policy_mean, BC_LR, learner.init_params(key).theta, lambda _: flat,
                cfg.bc_steps if inner_steps else 0)
 
 
@@ -59,17 +63,16 @@ def adapt_many(learner: Learner, params: MetaParams, demos: Demos, inner_steps: 
 def make_fit(learner: Learner, train_set: DemoSet):
     """bc-many's ``fit(state) -> state``: theta fitted to minibatches of every training demo step (the
     demos ``[N, K, T, ...]`` are closed over: which steps are valid is found once, outside jit)."""
-    cfg = learner.cfg
     flat = flat_steps(train_set.demos, 3)
     valid = jnp.nonzero(flat.mask)[0]
 
     def minibatch(key):
-        rows = valid[jax.random.randint(key, (cfg.bc_batch,), 0, valid.shape[0])]
+        rows = valid[jax.random.randint(key, (BC_BATCH,), 0, valid.shape[0])]
         return jax.tree.map(lambda x: x[rows], flat)
 
     def fit_state(state: TrainState) -> TrainState:
-        keys = jax.random.split(state.key, cfg.bc_many_steps)
-        theta = fit(learner.policy_mean, cfg.bc_lr, state.params.theta, minibatch, cfg.bc_many_steps, keys)
+        keys = jax.random.split(state.key, BC_MANY_STEPS)
+        theta = fit(learner.policy_mean, BC_LR, state.params.theta, minibatch, BC_MANY_STEPS, keys)
         return state.replace(params=state.params.replace(theta=theta), step=jnp.asarray(1, jnp.int32))
 
     return fit_state

@@ -23,6 +23,7 @@ from leafjax.config import Config, from_dict, to_json
 from leafjax.errors import ConfigError, RunDirError
 
 INTEGRITY = "integrity.json"
+KEEP_CHECKPOINTS = 3  # a run dir's newest checkpoints kept on disk (older ones are deleted)
 
 
 def config_path(run_dir) -> Path:
@@ -47,8 +48,9 @@ def read_config(run_dir) -> Config:
         raise ConfigError(f"{path}: {e}") from None
 
 
-def manager(run_dir, keep: int) -> ocp.CheckpointManager:
-    options = ocp.CheckpointManagerOptions(max_to_keep=keep, create=True)
+def manager(run_dir) -> ocp.CheckpointManager:
+    """``run_dir/checkpoints/``, keeping the newest ``KEEP_CHECKPOINTS``."""
+    options = ocp.CheckpointManagerOptions(max_to_keep=KEEP_CHECKPOINTS, create=True)
     return ocp.CheckpointManager(Path(run_dir).absolute() / "checkpoints", options=options,
                                  item_handlers=ocp.StandardCheckpointHandler())
 

@@ -24,10 +24,6 @@ class DataConfig:
     """perfect | biased | noisy | truncated | gesture | mixed (see `python -m leafjax.presets`)"""
     bias: float = 0.10
     """biased: length of the aim offset (m); its direction is drawn once per dataset"""
-    action_noise: float = 0.1
-    """noisy: std of the Gaussian noise added to each executed action (action units)"""
-    aim_noise: float = 0.02
-    """noisy: std of a random per-demo aim offset (m)"""
     steps_left: int = 30
     """truncated: demo steps kept from the start; the rest is padded and masked"""
     n_tasks: int = 1000
@@ -35,16 +31,13 @@ class DataConfig:
     n_demos: int = 4
     """demonstrations per task"""
     expert_speed: float = 1.0
-    """the demonstrator's pace: each action it commands is scaled by this (1: the scripted expert as
-    is; below 1 a slower demonstrator)"""
+    """the demonstrator's pace: each action it commands is scaled by this (1: the scripted expert as is)"""
     expert_gain: float = 1.0
-    """scales the expert's feedback gain, for families whose expert has one (point_nav: 3/s on the
-    position error; others take only 1)"""
+    """scales the expert's feedback gain, for families whose expert has one (point_nav's; others take only 1)"""
     seed: int = 0
     """dataset seed (tasks, start states, flaw draws, noise; the bias direction too unless ``bias_seed``)"""
     bias_seed: int | None = None
-    """biased: draw the offset's direction from this seed instead of ``seed``'s, so that new tasks of an
-    experiment (``experiments.fresh_tasks --keep-bias``) keep its bias; default: ``seed``'s"""
+    """biased: the seed of the offset's direction instead of ``seed`` (new tasks that keep an experiment's bias)"""
 
 
 @dataclass(frozen=True)
@@ -52,54 +45,38 @@ class Config:
     """One training run of a method on a dataset."""
 
     data: DataConfig = field(default_factory=DataConfig)
+    """the demonstrations the run trains on"""
     method: str = "leaf-l2"
     """the method to train (listed by `python -m leafjax.presets`)"""
     seed: int = 0
     """training seed (initialisation, task batches, rollouts)"""
     iterations: int = 100
     """meta-iterations (each: adapt, roll out, n_meta updates)"""
-    heldout_fold: int = 4
-    """the fold never used for training; eval.py's default fold"""
     validation_fold: int | None = None
-    """a second fold kept out of training, to choose settings on (`eval.py RUN --fold K`) without
-    looking at the held-out fold; none by default (training on the other four)"""
+    """a fold kept out of training besides the held-out one (``leafjax.dataset.HELDOUT_FOLD``), to choose settings on"""
 
     # policy
     policy: str = "mlp"
-    """mlp: a tanh MLP of the observation | slots: one MLP per target slot (shared weights) mixed by
-    learned slot scores (families whose observation lists targets: point_nav, reacher; docs/method.md)"""
+    """mlp: a tanh MLP of the observation | slots: one MLP per target slot, mixed by learned scores (docs/method.md)"""
     hidden: tuple[int, ...] = (64, 64, 64, 64)
     """policy MLP hidden sizes (tanh)"""
-    mean_init_scale: float = 0.01
-    """scale of the mean head's initial weights"""
     init_log_std: float = -1.0
     """initial log-std of the Gaussian policy"""
 
-    init_from: str = ""
-    """a run directory whose latest theta (log-std included) starts this run; alpha, phi and the
-    optimiser start fresh.  ``{seed}`` in it is replaced by the run's seed (one source run per seed)"""
     warm_start: int = 0
-    """iterations of meta-imitation trained first, into the run dir's ``warm_start/``; its theta (at this
-    run's ``init_log_std``), alpha and linear loss (the base of leaf-critic's or leaf-metric's) start the
-    run (0: none; leafjax/start.py)"""
+    """iterations of meta-imitation trained first (into ``warm_start/``) whose procedure starts the run (0: none)"""
 
     # inner loop (the learned imitation procedure)
     inner_steps: int = 4
     """inner SGD steps; step k uses demo k mod n_demos"""
-    inner_lr: float = 0.05
-    """initial value of every per-parameter inner learning rate alpha"""
-    inner_grad_clip: float = 1.0
-    """global-norm clip of each inner gradient"""
     inner_min_action: float = 0.0
     """demo frames whose action norm is at most this are left out of the inner loss (0: every frame)"""
     first_order: bool = False
     """drop second-order terms of the meta-gradient (ablation only)"""
-    loss_hidden: int = 64
-    """hidden width of the learned adaptation loss (metric, critic and their linear-based kinds)"""
 
     # outer loop (PPO on the adapted policy)
     tasks_per_batch: int = 20
-    """tasks per meta-batch; with several devices it is split over them, so it must divide by their count"""
+    """tasks per meta-batch (split over the devices, so a multiple of their count)"""
     envs_per_task: int = 40
     """parallel episodes of each task's adapted policy per iteration"""
     n_meta: int = 100
@@ -107,45 +84,41 @@ class Config:
     meta_lr: float = 0.01
     """AdamW's learning rate at the first meta-update (``leafjax.meta.meta_lr_schedule``)"""
     meta_lr_final: float = 1.0
-    """the meta learning rate at the last update, as a fraction of meta_lr (cosine decay over the
-    run's iterations x n_meta updates); 1.0 keeps it constant"""
+    """the meta lr at the last update as a fraction of meta_lr, cosine-decayed to it (1.0: constant)"""
     meta_lr_scales: tuple[tuple[int, float], ...] = ()
-    """(iteration, factor) pairs: from that iteration on, the meta learning rate is multiplied by the
-    factor, in (0, 1] (optax's piecewise-constant boundaries and scales, counted in iterations)"""
-    weight_decay: float = 1e-4
-    meta_grad_clip: float = 1.0
-    ppo_clip: float = 0.2
+    """(iteration, factor) pairs: from that iteration on the meta lr is multiplied by the factor, in (0, 1]"""
     entropy_coef: float = 0.01
-    gamma: float = 0.995
-    gae_lambda: float = 0.97
-    baseline_reg: float = 1e-3
-    """ridge coefficient of the per-task linear feature baseline"""
+    """weight of the policy-entropy bonus in LeaF's PPO objective"""
 
     # behaviour cloning (bc-few baseline)
     bc_steps: int = 500
     """bc-few: Adam steps on each task's demos"""
-    bc_lr: float = 3e-3
-    bc_many_steps: int = 3000
-    """bc-many: Adam steps on minibatches of every training demo"""
-    bc_batch: int = 2048
-    """bc-many: demo steps per minibatch"""
 
     # bookkeeping
     checkpoint_every: int = 10
     """iterations between checkpoints (and one at the end)"""
-    keep_checkpoints: int = 3
-    """newest checkpoints kept on disk (older ones are deleted)"""
     data_dir: str = "data"
     """where datasets are generated and cached"""
     demos: str = ""
-    """a dataset folder to use instead of generating one from `data` (its family must be data.family;
-    its format: docs/demos.md); stored in config.json, so eval.py adapts on it by default"""
+    """a dataset folder (docs/demos.md) of ``data.family`` to use instead of generating one from ``data``"""
 
 
-VERSION = 3
+VERSION = 4
 """The layout of ``config.json``: 1 (no ``version`` key) had ``mask_obs``, ``shard_tasks``, ``target_kl``,
 ``door_progress_cap`` and the step-down ``meta_lr_drop_at`` / ``meta_lr_drop``; 2 had ``critic_base``,
-``init_from_loss`` and ``init_from_log_std``; :func:`from_dict` upgrades both."""
+``init_from_loss`` and ``init_from_log_std``; 3 had the fields of :data:`V3_CONSTANTS`, ``keep_checkpoints``
+and ``init_from``; :func:`from_dict` upgrades each."""
+
+# Version 4 made these version-3 fields constants of the modules that use them, at these values (their
+# version-3 defaults; tests/test_ship.py checks each against its constant): ``data.`` ones are DataConfig's.
+V3_CONSTANTS = {
+    "mean_init_scale": 0.01, "inner_lr": 0.05, "inner_grad_clip": 1.0, "loss_hidden": 64,  # networks, adapt, losses
+    "weight_decay": 1e-4, "meta_grad_clip": 1.0,  # meta
+    "ppo_clip": 0.2, "gamma": 0.995, "gae_lambda": 0.97, "baseline_reg": 1e-3,  # ppo
+    "bc_lr": 3e-3, "bc_many_steps": 3000, "bc_batch": 2048,  # bc
+    "heldout_fold": 4,  # dataset
+    "data.action_noise": 0.1, "data.aim_noise": 0.02,  # demos
+}
 
 
 def to_dict(cfg: Config) -> dict[str, Any]:
@@ -210,6 +183,18 @@ def _upgrade_v2(d: dict[str, Any]) -> dict[str, Any]:
     return d
 
 
+def _upgrade_v3(d: dict[str, Any], version: int = 3) -> dict[str, Any]:
+    """A version-3 dict in version 4's layout: each field made a constant at the constant's value, and
+    ``init_from`` (replaced by the warm start) unset.  ``keep_checkpoints`` drops at any value: how many
+    checkpoints a run kept on disk changes nothing it computed (version 4 keeps ``checkpoint.KEEP_CHECKPOINTS``)."""
+    d, data = dict(d), dict(d["data"])
+    for name, now in (*V3_CONSTANTS.items(), ("init_from", "")):
+        within, key = (data, name[5:]) if name.startswith("data.") else (d, name)
+        _no_change(name, within.pop(key, now), now, version)
+    d.pop("keep_checkpoints", None)
+    return {**d, "data": data}
+
+
 def from_dict(d: dict[str, Any]) -> Config:
     """Rebuilds a Config written by :func:`to_dict` (an older version upgraded); unknown keys are an error."""
     d = dict(d)
@@ -220,6 +205,8 @@ def from_dict(d: dict[str, Any]) -> Config:
         d = _upgrade_v1(d)
     if version <= 2:
         d = _upgrade_v2(d)
+    if version <= 3:
+        d = _upgrade_v3(d, version)
     data = DataConfig(**d.pop("data"))
     d["hidden"] = tuple(d["hidden"])
     d["meta_lr_scales"] = tuple(tuple(pair) for pair in d.get("meta_lr_scales", ()))

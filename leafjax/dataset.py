@@ -31,6 +31,7 @@ from tasks.base import TaskFamily
 
 SCHEMA_VERSION = 3  # 2: folds hold a held-out perfect demo per task; 3: gripper tasks hold door_pos
 N_FOLDS = 5
+HELDOUT_FOLD = 4  # the fold no run trains on: what eval.py scores by default
 SIZE_FIELDS = ("horizon", "obs_size", "action_size")  # metadata fields checked against the family's sizes()
 
 
@@ -71,7 +72,8 @@ def dataset_metadata(family: TaskFamily, flaw: str, expert: str, seed, n_tasks: 
 def metadata(family: TaskFamily, cfg: DataConfig) -> dict:
     return dataset_metadata(
         family, cfg.flaw, f"tasks.{family.name} scripted expert", cfg.seed, cfg.n_tasks, cfg.n_demos,
-        flaw_params={k: getattr(cfg, k) for k in ("bias", "action_noise", "aim_noise", "steps_left")},
+        flaw_params={"bias": cfg.bias, "action_noise": demos.NOISY_ACTION_STD, "aim_noise": demos.NOISY_AIM_STD,
+                     "steps_left": cfg.steps_left},
         data_config=dataclasses.asdict(cfg),
     )
 

@@ -32,6 +32,8 @@ FLAWS = {
 }
 _MIXABLE = ("perfect", "biased", "noisy", "truncated", "gesture")
 AIMS_WITH_BIAS = ("biased", "mixed")  # the flaws whose demos (some or all) aim with the dataset's offset
+NOISY_ACTION_STD = 0.1  # noisy: std of the Gaussian noise added to each executed action (action units)
+NOISY_AIM_STD = 0.02  # noisy: std of a random per-demo aim offset (m)
 RECORD_BATCH = 1000  # tasks recorded side by side (one vmap) in the recorder's one jitted call; more: slices of this many
 
 
@@ -71,7 +73,9 @@ def bias_as_trained(trained: DataConfig, meta: dict, dim: int) -> bool | None:
     recorded = meta.get("data_config")
     if trained.flaw not in AIMS_WITH_BIAS or recorded is None or recorded.get("flaw") not in AIMS_WITH_BIAS:
         return None
-    return bool(jnp.allclose(dataset_bias(DataConfig(**recorded), dim), dataset_bias(trained, dim)))
+    known = {f.name for f in dataclasses.fields(DataConfig)}  # an older dataset records fields since made constants
+    recorded = DataConfig(**{k: v for k, v in recorded.items() if k in known})
+    return bool(jnp.allclose(dataset_bias(recorded, dim), dataset_bias(trained, dim)))
 
 
 def noisy_action(action: jax.Array, key: jax.Array, std: jax.Array) -> jax.Array:
@@ -103,10 +107,10 @@ def check_flaw(family: TaskFamily, flaw: str) -> None:
 
 def _single_flaw(kind: str, cfg: DataConfig, key: jax.Array, bias: jax.Array, horizon: int) -> DemoFlaw:
     zero = jnp.zeros_like(bias)
-    aim = {"biased": bias, "noisy": cfg.aim_noise * jax.random.normal(key, bias.shape)}.get(kind, zero)
+    aim = {"biased": bias, "noisy": NOISY_AIM_STD * jax.random.normal(key, bias.shape)}.get(kind, zero)
     return DemoFlaw(
         aim_offset=aim,
-        action_noise=jnp.asarray(cfg.action_noise if kind == "noisy" else 0.0),
+        action_noise=jnp.asarray(NOISY_ACTION_STD if kind == "noisy" else 0.0),
         steps_left=jnp.asarray(cfg.steps_left if kind == "truncated" else horizon),
         gesture=jnp.asarray(kind == "gesture"),
     )

@@ -17,7 +17,7 @@ import jax.numpy as jnp
 
 from leafjax import checkpoint, progress
 from leafjax.algorithms import algorithm
-from leafjax.dataset import N_FOLDS, dataset_path, load_fold, read_metadata
+from leafjax.dataset import HELDOUT_FOLD, N_FOLDS, dataset_path, load_fold, read_metadata
 from leafjax.demos import bias_as_trained
 from leafjax.errors import ConfigError
 from leafjax.meta import Learner, family_of
@@ -145,7 +145,7 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
     cfg = cfgs[0]
     if any(not set(changed_fields(cfg, c)) <= TRAINING_ONLY for c in cfgs):
         raise ConfigError(f"runs evaluated together must differ only in {' and '.join(sorted(TRAINING_ONLY))}")
-    fold = cfg.heldout_fold if fold is None else fold
+    fold = HELDOUT_FOLD if fold is None else fold
     if not 0 <= fold < N_FOLDS:
         raise ConfigError(f"--fold {fold}: folds are 0..{N_FOLDS - 1}")
     if episodes < 1:
@@ -181,7 +181,7 @@ def evaluate_runs_at_steps(run_dirs, steps, fold=None, demos_path=None, episodes
                 "method": cfg.method,
                 "flaw": meta["flaw"],
                 "fold": fold,
-                "heldout": fold == cfg.heldout_fold,
+                "heldout": fold == HELDOUT_FOLD,
                 "validation": fold == cfg.validation_fold,
                 "demos": str(path),
                 "tasks": demo_set.n_tasks,

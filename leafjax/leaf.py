@@ -51,9 +51,9 @@ def rollout_tasks(learner: Learner, thetas, theta, tasks, key: jax.Array, envs: 
 
 def advantages(cfg: Config, traj: Trajectory) -> jax.Array:
     """One task's GAE against a closed-form linear baseline, normalised: ``[T, E]``."""
-    returns = ppo.discounted_returns(traj.rewards, cfg.gamma)
-    values = ppo.linear_baseline(traj.obs, returns, cfg.baseline_reg)
-    adv, _ = ppo.gae(traj.rewards, values, cfg.gamma, cfg.gae_lambda)
+    returns = ppo.discounted_returns(traj.rewards, ppo.GAMMA)
+    values = ppo.linear_baseline(traj.obs, returns, ppo.BASELINE_REG)
+    adv, _ = ppo.gae(traj.rewards, values, ppo.GAMMA, ppo.GAE_LAMBDA)
     return ppo.normalise(adv)
 
 
@@ -71,13 +71,13 @@ def ppo_loss(learner: Learner, params: MetaParams, batch: MetaBatch):
     def per_task(demos, obs, actions, logp_old, adv):
         theta = learner.adapt(params, demos, cfg.inner_steps)
         logp = networks.gaussian_log_prob(learner.policy_mean(theta, obs), networks.log_std(theta), actions)
-        surrogate = ppo.clipped_surrogate(logp, logp_old, adv, cfg.ppo_clip)
+        surrogate = ppo.clipped_surrogate(logp, logp_old, adv, ppo.CLIP)
         ratio = jnp.exp(logp - logp_old)
         return (
             surrogate,
             networks.gaussian_entropy(networks.log_std(theta)),
             jnp.mean(logp_old - logp),
-            jnp.mean(jnp.abs(ratio - 1.0) > cfg.ppo_clip),
+            jnp.mean(jnp.abs(ratio - 1.0) > ppo.CLIP),
         )
 
     surrogate, entropy, kl, clip_frac = jax.vmap(per_task)(

@@ -16,6 +16,8 @@ import jax.numpy as jnp
 
 from leafjax.types import Demos
 
+LOSS_HIDDEN = 64  # hidden width of the learned adaptation losses (metric, critic and their linear-based kinds)
+
 
 class AdaptationLoss(NamedTuple):
     init: Callable  # (key, obs_size, act_size, hidden) -> phi
@@ -57,7 +59,7 @@ def metric_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
 
     The base is mu_t - a*_t (so the loss starts as ``l2``), or DAML's linear residual
     W [mu_t, s*_t] + b where ``phi`` holds one (``metric-linear``: it starts as ``linear`` with that
-    W and b, e.g. a meta-imitation run's learned loss, ``--init-from-loss``).
+    W and b, e.g. a meta-imitation run's learned loss, as a warm start's does).
     """
     act_size = demo.actions.shape[-1]
     hidden = phi["params"]["Dense_0"]["kernel"].shape[-1]
@@ -88,7 +90,7 @@ def critic_value(phi, demo: Demos, mu: jax.Array) -> jax.Array:
 
     The base is |mu_t - a*_t|^2 (so the loss starts as ``l2``), or DAML's linear loss
     |W [mu_t, s*_t] + b|^2 where ``phi`` holds one (``critic-linear``: it can start as a
-    meta-imitation run's learned loss, ``--init-from-loss``). Unlike ``metric`` (a squared residual,
+    meta-imitation run's learned loss, as a warm start's does). Unlike ``metric`` (a squared residual,
     minimised where f_phi = 0) Q can shape the inner gradient in any direction, e.g. past a
     gesture's hovering point to the handle it points at.
     """

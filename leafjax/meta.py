@@ -13,16 +13,18 @@ import numpy as np
 import optax
 
 from leafjax import networks
-from leafjax.adapt import init_alpha, make_adapt
+from leafjax.adapt import INNER_GRAD_CLIP, INNER_LR, init_alpha, make_adapt
 from leafjax.config import Config
 from leafjax.errors import ConfigError
-from leafjax.losses import LOSSES
+from leafjax.losses import LOSS_HIDDEN, LOSSES
 from leafjax.methods import Method, get_method
 from leafjax.types import DemoSet, MetaParams, TrainState
 from tasks.base import TaskFamily
 from tasks.registry import check_name, make
 
 POLICIES = ("mlp", "slots")
+WEIGHT_DECAY = 1e-4  # AdamW's weight decay of the meta-parameters
+META_GRAD_CLIP = 1.0  # global-norm clip of the meta-gradient
 
 
 def policy_layout(cfg: Config, family: TaskFamily):
@@ -62,8 +64,8 @@ class Learner:
         self.method = get_method(cfg.method)
         self.loss = LOSSES[loss_name(self.method, cfg)]
         self.layout = policy_layout(cfg, family)
-        self.policy_mean = networks.make_policy(family.action_size, cfg.hidden, cfg.mean_init_scale, self.layout)
-        self.adapt = make_adapt(self.policy_mean, self.loss, cfg.inner_grad_clip, cfg.first_order,
+        self.policy_mean = networks.make_policy(family.action_size, cfg.hidden, networks.MEAN_INIT_SCALE, self.layout)
+        self.adapt = make_adapt(self.policy_mean, self.loss, INNER_GRAD_CLIP, cfg.first_order,
                                 cfg.inner_min_action)
         self.optimizer = make_optimizer(cfg)
 
@@ -71,11 +73,11 @@ class Learner:
         cfg, fam = self.cfg, self.family
         key_theta, key_phi = jax.random.split(key)
         theta = networks.init_policy(
-            key_theta, fam.observation_size, fam.action_size, cfg.hidden, cfg.mean_init_scale, cfg.init_log_std,
+            key_theta, fam.observation_size, fam.action_size, cfg.hidden, networks.MEAN_INIT_SCALE, cfg.init_log_std,
             self.layout,
         )
-        phi = self.loss.init(key_phi, fam.observation_size, fam.action_size, cfg.loss_hidden)
-        return MetaParams(theta=theta, alpha=init_alpha(theta, cfg.inner_steps, cfg.inner_lr), phi=phi)
+        phi = self.loss.init(key_phi, fam.observation_size, fam.action_size, LOSS_HIDDEN)
+        return MetaParams(theta=theta, alpha=init_alpha(theta, cfg.inner_steps, INNER_LR), phi=phi)
 
     def init_state(self, seed: int) -> TrainState:
         key = jax.random.PRNGKey(seed)
@@ -89,11 +91,11 @@ class Learner:
 
 
 def make_optimizer(cfg: Config) -> optax.GradientTransformation:
-    """The meta-optimiser: the meta-gradient clipped to global norm ``meta_grad_clip``, then AdamW at
+    """The meta-optimiser: the meta-gradient clipped to global norm ``META_GRAD_CLIP``, then AdamW at
     :func:`meta_lr_schedule`'s rate."""
     return optax.chain(
-        optax.clip_by_global_norm(cfg.meta_grad_clip),
-        optax.adamw(meta_lr_schedule(cfg), weight_decay=cfg.weight_decay),
+        optax.clip_by_global_norm(META_GRAD_CLIP),
+        optax.adamw(meta_lr_schedule(cfg), weight_decay=WEIGHT_DECAY),
     )
 
 

@@ -21,6 +21,8 @@ import flax.linen as nn
 import jax
 import jax.numpy as jnp
 
+MEAN_INIT_SCALE = 0.01  # scale of the policy mean head's (and the slot scorer's) initial weights
+
 
 class MLP(nn.Module):
     """tanh MLP; the last layer's kernel is scaled by ``out_scale`` (small, so pi starts near 0)."""

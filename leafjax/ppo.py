@@ -8,6 +8,11 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+GAMMA = 0.995  # LeaF's discount factor
+GAE_LAMBDA = 0.97  # GAE's lambda
+CLIP = 0.2  # epsilon of the clipped surrogate: the policy ratio is clipped to [1 - CLIP, 1 + CLIP]
+BASELINE_REG = 1e-3  # ridge coefficient of the per-task linear feature baseline
+
 
 def gae(rewards: jax.Array, values: jax.Array, gamma: float, lam: float) -> tuple[jax.Array, jax.Array]:
     """Generalised advantage estimates for episodes that end after the last step.

@@ -22,7 +22,7 @@ def require_run_dir(run_dir, what: str = "not a run directory written by train.p
 
 def latest_state(learner: Learner, run_dir, cfg: Config):
     """``run_dir``'s newest usable checkpoint as (state, step), for ``learner`` under ``cfg``."""
-    mgr = checkpoint.manager(run_dir, cfg.keep_checkpoints)
+    mgr = checkpoint.manager(run_dir)
     state, step = checkpoint.restore_latest(mgr, learner.init_state(cfg.seed))
     if state is None:
         raise ConfigError(f"{run_dir}: no usable checkpoint under checkpoints/")

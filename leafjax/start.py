@@ -1,5 +1,4 @@
-"""Where a run's first state comes from: a fresh init, another run's theta (``--init-from RUN``), or
-the run's own warm-start stage (``--warm-start N``).
+"""Where a run's first state comes from: a fresh init, or the run's own warm-start stage (``--warm-start N``).
 
 A warm start is a recipe with two stages in one run dir: ``N`` iterations of meta-imitation into
 ``RUN/warm_start/`` first, then the run's LeaF method from that stage's whole procedure (its theta at
@@ -42,8 +41,6 @@ def check_warm_start(cfg: Config) -> None:
     if cfg.warm_start and get_method(cfg.method).loss not in ("critic", "metric"):
         raise ConfigError(f"--warm-start {cfg.warm_start}: only leaf-critic and leaf-metric start from a "
                           f"meta-imitation stage (method {cfg.method})")
-    if cfg.warm_start and cfg.init_from:
-        raise ConfigError("--warm-start and --init-from both say where theta starts: give one")
 
 
 def warm_start_dir(run_dir) -> Path:
@@ -58,11 +55,6 @@ def check_stage_dir(stage_dir: Path, stage_cfg: Config) -> None:
                           "use a new --run-dir")
 
 
-def init_source(cfg: Config) -> Path:
-    """The run directory ``cfg.init_from`` names for this seed (``{seed}`` replaced)."""
-    return Path(cfg.init_from.replace("{seed}", str(cfg.seed)))
-
-
 def same_shapes(a, b) -> bool:
     """Whether two pytrees have the same structure and leaf shapes."""
     return jax.tree.map(jnp.shape, a) == jax.tree.map(jnp.shape, b)
@@ -70,11 +62,11 @@ def same_shapes(a, b) -> bool:
 
 def source_theta(learner: Learner, cfg: Config, source: Path, fresh):
     """The source run's config and parameters, once its policy is known to have this run's shapes."""
-    require_run_dir(source, "--init-from names no run directory")
+    require_run_dir(source, "no warm-start stage trained")
     source_cfg, src = run_params(source)
     if not same_shapes(src.theta, fresh.theta):
         raise ConfigError(f"{source}: its policy does not match this run's (policy={cfg.policy}, hidden={cfg.hidden}, "
-                          f"{learner.family.name} observation/action sizes); --init-from needs the same policy shape")
+                          f"{learner.family.name} observation/action sizes); a warm start needs the same policy shape")
     return source_cfg, src
 
 
@@ -92,22 +84,18 @@ def warm_started(learner: Learner, cfg: Config, stage_dir: Path, state):
     theta = {**src.theta, "log_std": state.params.theta["log_std"]}
     phi = linear_based_phi(stage_dir, loss_name(get_method(source_cfg.method), source_cfg), state.params.phi, src.phi)
     if not same_shapes(phi, state.params.phi):
-        raise ConfigError(f"{stage_dir}: its adaptation loss has other shapes than this run's (loss_hidden={cfg.loss_hidden})")
+        raise ConfigError(f"{stage_dir}: its adaptation loss has other shapes than this run's")
     return state.params.replace(theta=theta, alpha=src.alpha, phi=phi)
 
 
 def initial_state(learner: Learner, cfg: Config, run_dir=None):
     """A seed's fresh state: with ``cfg.warm_start``, from the stage trained in ``run_dir``'s
-    ``warm_start/`` (:func:`warm_started`); with ``cfg.init_from``, with that run's theta (its log-std
-    included; alpha and phi fresh)."""
+    ``warm_start/`` (:func:`warm_started`)."""
     check_warm_start(cfg)
     state = learner.init_state(cfg.seed)
-    if cfg.warm_start:
-        if run_dir is None:
-            raise ConfigError("--warm-start: the run's directory holds its first stage; none was given")
-        params = warm_started(learner, cfg, warm_start_dir(run_dir), state)
-    elif cfg.init_from:
-        params = state.params.replace(theta=source_theta(learner, cfg, init_source(cfg), state.params)[1].theta)
-    else:
+    if not cfg.warm_start:
         return state
+    if run_dir is None:
+        raise ConfigError("--warm-start: the run's directory holds its first stage; none was given")
+    params = warm_started(learner, cfg, warm_start_dir(run_dir), state)
     return state.replace(params=params, opt_state=learner.optimizer.init(params))

@@ -17,7 +17,7 @@ import numpy as np
 from leafjax import checkpoint, health, plots, progress, runlock, sharding
 from leafjax.algorithms import algorithm
 from leafjax.config import Config
-from leafjax.dataset import N_FOLDS, dataset_path, has_perfect_demos, load_folds
+from leafjax.dataset import HELDOUT_FOLD, N_FOLDS, dataset_path, has_perfect_demos, load_folds
 from leafjax.errors import ConfigError, DemoError
 from leafjax.logs import TensorBoardLog
 from leafjax.meta import Learner, family_of, select_region
@@ -26,13 +26,14 @@ from leafjax.start import check_stage_dir, check_warm_start, initial_state, warm
 from leafjax.types import DemoSet, stack, unstack
 
 
-def train_folds(cfg: Config) -> list[int]:
-    """The folds a run meta-trains on: all but the held-out one and the validation one, if any."""
-    if cfg.validation_fold is not None and (cfg.validation_fold == cfg.heldout_fold
+def train_folds(cfg: Config, heldout: int = HELDOUT_FOLD) -> list[int]:
+    """The folds a run meta-trains on: all but the held-out one (``heldout``, ``HELDOUT_FOLD`` unless a
+    test holds out another) and the validation one, if any."""
+    if cfg.validation_fold is not None and (cfg.validation_fold == heldout
                                             or not 0 <= cfg.validation_fold < N_FOLDS):
         raise ConfigError(f"--validation-fold {cfg.validation_fold}: must be a fold 0..{N_FOLDS - 1} "
-                       f"other than the held-out {cfg.heldout_fold}")
-    return [k for k in range(N_FOLDS) if k not in (cfg.heldout_fold, cfg.validation_fold)]
+                          f"other than the held-out {heldout}")
+    return [k for k in range(N_FOLDS) if k not in (heldout, cfg.validation_fold)]
 
 
 def training_set(learner: Learner, cfg: Config) -> DemoSet:
@@ -123,7 +124,7 @@ def train(cfg: Config, run_dir, quiet: bool = False) -> dict:
 
 def check_bookkeeping(cfg: Config) -> None:
     """Counts that must be positive (a zero ``checkpoint_every`` would divide by zero mid-run)."""
-    for name in ("iterations", "checkpoint_every", "keep_checkpoints"):
+    for name in ("iterations", "checkpoint_every"):
         if getattr(cfg, name) < 1:
             raise ConfigError(f"--{name.replace('_', '-')} {getattr(cfg, name)}: must be at least 1")
 
@@ -183,7 +184,7 @@ def train_locked(learner: Learner, train_set: DemoSet, cfgs: list[Config], run_d
         if not quiet:
             print(f"{cfg.method} has no meta-training: eval.py trains it on each task's demos")
         return [{} for _ in seeds]
-    mgrs = [checkpoint.manager(d, cfg.keep_checkpoints) for d in run_dirs]
+    mgrs = [checkpoint.manager(d) for d in run_dirs]
     states, start = restore_seeds(learner, cfgs, run_dirs, mgrs)
     for mgr in mgrs:
         checkpoint.set_aside_newer(mgr, start)

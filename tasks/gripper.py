@@ -4,12 +4,13 @@ Task (``GripperTask``): the door layout, the boxes' start positions and ``goal_i
 ``goal_idx < n_doors`` means "open door ``goal_idx``", otherwise "pick box ``goal_idx - n_doors``".
 ``door`` is (3 doors, 0 boxes), ``pick`` (0, 3), ``mixed`` (3, 3) with any of the six tasks.
 
-Success: a door task when the goal handle has moved >= ``door_success`` (20 cm) from its closed
+Success: a door task when the goal handle has moved >= ``DOOR_SUCCESS`` (20 cm) from its closed
 position; a pick task when the goal box is held between the closed fingers and within
 ``pick_radius`` (2 cm) of its goal location, which is ``LIFT`` (10 cm) straight above the box's
 start.  The goal location follows from a rule that is the same for every slot, so it need not be
 observed, and nothing about it identifies the goal box.  These thresholds and the reward's
-settings are the family's config (``GripperConfig``; ``default_config()``).
+settings are module constants, apart from the two that tests and experiments change: the family's
+config (``GripperConfig``; ``default_config()``).
 
 Observation (all positions times ``OBS_SCALE``, velocities over ``MAX_SPEED``, finger closure over
 its travel), in this order: gripper position [3], gripper velocity [3], finger closure and its
@@ -71,6 +72,8 @@ GRAVITY = 9.81
 CARRY_SPEED = 0.2  # m/s: at most this fast (per axis) with an object in hand, so it does not slip
 SAFE_Z = 0.07  # m: grasp-centre height at which open fingers clear the boxes
 GESTURE_ABOVE = 0.05  # m: the pick gesture hovers this far above the box's top face
+DOOR_SUCCESS = 0.20  # m of goal-handle displacement at which a door task succeeds
+PLACED_BONUS = 1.0  # box reward per step while the task's success holds
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,18 +81,13 @@ class GripperConfig:
     """The gripper families' success thresholds and reward settings (MuJoCo Playground's
     ``default_config()``); frozen and hashable, so ``tasks.registry.make`` caches on it."""
 
-    door_success: float = 0.20
-    """m of goal-handle displacement at which a door task succeeds"""
     door_progress_cap: float = 1.25
-    """the reward's door-progress term is paid up to this many times the success threshold ``door_success``"""
+    """the reward's door-progress term is paid up to this many times the success threshold ``DOOR_SUCCESS``"""
     pick_radius: float = 0.02
     """m: the held goal box within this of its goal location succeeds"""
-    placed_bonus: float = 1.0
-    """box reward per step while the task's success holds"""
 
 
-# Two defaults under their older names: experiments/door_misses.py and pick_grasp.py read them here.
-DOOR_SUCCESS = GripperConfig.door_success
+# The default under its older name: experiments/pick_grasp.py reads it here.
 PICK_RADIUS = GripperConfig.pick_radius
 
 
@@ -192,7 +190,7 @@ class GripperFamily(GripperScene):
 
     def is_success(self, data: mjx.Data, task: GripperTask) -> jax.Array:
         def door():
-            return self.handle_displacement(data, task)[self._door_goal(task)] >= self.config.door_success
+            return self.handle_displacement(data, task)[self._door_goal(task)] >= DOOR_SUCCESS
 
         return self._select(task, door, lambda: self.box_placed(data, task))
 
@@ -204,9 +202,9 @@ class GripperFamily(GripperScene):
 
     def reward(self, data: mjx.Data, action: jax.Array, task: GripperTask) -> jax.Array:
         """Reach the goal object (minus the distance to it, m), plus task progress: the door's
-        opening as a fraction of ``door_success`` (capped at ``door_progress_cap``, weight 2), or for
+        opening as a fraction of ``DOOR_SUCCESS`` (capped at ``door_progress_cap``, weight 2), or for
         a box, minus its distance to the goal location, plus 0.5 while it is held and
-        ``placed_bonus`` more while it is held within ``pick_radius`` of it (success): the distance
+        ``PLACED_BONUS`` more while it is held within ``pick_radius`` of it (success): the distance
         alone pays 1 cm of precision 0.01 a step, which PPO's noise drowns, so pick policies lifted
         the box past its goal (README)."""
         cfg = self.config
@@ -215,7 +213,7 @@ class GripperFamily(GripperScene):
         def door():
             i = self._door_goal(task)
             reach = jnp.linalg.norm(self.handle_pos(data, task)[i] - pos)
-            progress = jnp.minimum(self.handle_displacement(data, task)[i] / cfg.door_success, cfg.door_progress_cap)
+            progress = jnp.minimum(self.handle_displacement(data, task)[i] / DOOR_SUCCESS, cfg.door_progress_cap)
             return -reach + 2.0 * progress
 
         def box():
@@ -223,7 +221,7 @@ class GripperFamily(GripperScene):
             box = self.box_pos(data)[j]
             reach = jnp.linalg.norm(box - pos)
             place = jnp.linalg.norm(box - self.box_goal(task)[j])
-            return -reach - place + 0.5 * self.box_held(data)[j] + cfg.placed_bonus * self.box_placed(data, task)
+            return -reach - place + 0.5 * self.box_held(data)[j] + PLACED_BONUS * self.box_placed(data, task)
 
         return self._select(task, door, box)
 

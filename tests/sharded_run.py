@@ -49,7 +49,7 @@ def trained_params(cfg, run_dir: Path):
     with CompileLog("train_step") as log:
         train(cfg, run_dir, quiet=True)
     learner = Learner(cfg, make(cfg.data.family))
-    mgr = checkpoint.manager(run_dir, cfg.keep_checkpoints)
+    mgr = checkpoint.manager(run_dir)
     state, step = checkpoint.restore_latest(mgr, learner.init_state(cfg.seed))
     mgr.close()
     return state.params, step, {"traces": log.traces, "compiles": log.compiles}

@@ -95,14 +95,14 @@ def test_time_to_success_row_config_is_the_tables():
     """--row takes the row's settings from the table that trains the preset."""
     from leafjax.presets import get_preset
     cfg = time_to_success.row_config("door-gesture", "leaf-l2", 5)
-    assert (cfg.method, cfg.iterations, cfg.seed, cfg.init_from) == ("leaf-l2", 5, 0, "")
+    assert (cfg.method, cfg.iterations, cfg.seed, cfg.warm_start) == ("leaf-l2", 5, 0, 0)
     assert cfg.data == get_preset("door-gesture").data
     with pytest.raises(SystemExit, match="has rows"):
         time_to_success.row_config("door-gesture", "no-such-row", 5)
     with pytest.raises(SystemExit, match="no table trains"):
         time_to_success.row_config("tiny", "leaf-critic", 5)
     cfg = time_to_success.row_config("pick-gesture", "leaf-critic", 5)  # pick's LeaF rows: the preset's warm start
-    assert (cfg.method, cfg.warm_start, cfg.init_from) == ("leaf-critic", get_preset("pick-gesture").warm_start, "")
+    assert (cfg.method, cfg.warm_start) == ("leaf-critic", get_preset("pick-gesture").warm_start)
 
 
 def test_time_to_success_counts_190_of_200_as_095(monkeypatch):

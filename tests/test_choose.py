@@ -6,7 +6,9 @@ import pytest
 
 from experiments import choose
 from leafjax.cli import BadInput
+from leafjax.config import from_dict
 from leafjax.errors import ConfigError
+from leafjax.trainer import train_folds
 
 
 @pytest.fixture
@@ -23,7 +25,7 @@ def test_a_candidate_is_scored_on_its_validation_fold_and_listed(results, tiny_d
     assert (result["fold"], result["seed_list"], result["train_flags"]) == (1, [0], flags)
     assert result["config"]["validation_fold"] == 1 and result["episodes_per_seed"] == 3
     saved = json.loads((results / "runs" / "cand" / "seed0" / "config.json").read_text())
-    assert (saved["validation_fold"], saved["heldout_fold"]) == (1, 4)  # trained on folds 0, 2 and 3
+    assert saved["validation_fold"] == 1 and train_folds(from_dict(saved)) == [0, 2, 3]
     summary = (results / "choose" / "README.md").read_text()
     assert "| cand | `--preset tiny --data-dir" in summary and "| 1 | [0] |" in summary
     with pytest.raises(BadInput, match="another setting"):  # a name stands for one setting

@@ -112,6 +112,8 @@ def test_bias_as_trained_tells_another_experiments_demonstrator():
     assert demos.bias_as_trained(small("perfect"), meta(new_seed), 2) is None  # a run that trained on no offset
     old = {k: v for k, v in dataclasses.asdict(new_seed).items() if k != "bias_seed"}  # recorded before bias_seed
     assert demos.bias_as_trained(base, {"data_config": old}, 2) is False
+    older = {**dataclasses.asdict(base), "action_noise": 0.1, "aim_noise": 0.02}  # recorded before they were constants
+    assert demos.bias_as_trained(base, {"data_config": older}, 2) is True
 
 
 def test_perfect_demos_succeed_and_truncated_are_masked(family):

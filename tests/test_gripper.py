@@ -191,14 +191,14 @@ def test_expert_succeeds_and_gesture_does_not(name):
 
 
 def test_pick_reward_pays_the_placed_bonus_exactly_while_success_holds():
-    """The expert's reward jumps by ``placed_bonus`` at the step its success starts (the distance
+    """The expert's reward jumps by ``PLACED_BONUS`` at the step its success starts (the distance
     terms move by far less in one step) and stays without such a jump while success holds."""
     family, labels, _, rollout = _results("pick")
     experts = _episodes(labels, "expert")
     success, reward = rollout.success[experts], rollout.reward[experts]
     jump, on = np.diff(reward, axis=1), np.diff(success, axis=1)
     assert (on > 0).any(), "no expert episode reached success"
-    assert (jump[on > 0] > family.config.placed_bonus - 0.05).all(), jump[on > 0]
+    assert (jump[on > 0] > G.PLACED_BONUS - 0.05).all(), jump[on > 0]
     assert (np.abs(jump[(on == 0) & (success[:, 1:] > 0)]) < 0.05).all()
 
 

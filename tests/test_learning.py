@@ -34,7 +34,7 @@ def test_point_nav_perfect_learns(tmp_path):
     learner = Learner(cfg, family)
     path = dataset_path(cfg, family)
     train_set = dataset.load_folds(path, train_folds(cfg), family)
-    heldout = dataset.load_fold(path, cfg.heldout_fold, family)
+    heldout = dataset.load_fold(path, dataset.HELDOUT_FOLD, family)
     step = jax.jit(leaf.make_train_step(cfg, family), compiler_options=OPTIMISED)
     state = learner.init_state(cfg.seed)
     successes = []

@@ -9,6 +9,7 @@ import optax
 import pytest
 
 from leafjax import dataset, leaf, meta_imitation
+from leafjax.adapt import INNER_GRAD_CLIP
 from leafjax.dataset import dataset_path
 from leafjax.meta import Learner
 from leafjax.rollout import rollout
@@ -99,7 +100,7 @@ def test_one_inner_step_is_sgd_with_alpha(setup):
     demo = jax.tree.map(lambda x: x[0], demos0)
     grad = jax.grad(lambda th: learner.loss.value(params.phi, demo, learner.policy_mean(th, demo.obs)))(params.theta)
     gnorm = jnp.sqrt(sum(jnp.sum(x**2) for x in jax.tree.leaves(grad)))
-    scale = min(1.0, cfg.inner_grad_clip / float(gnorm))
+    scale = min(1.0, INNER_GRAD_CLIP / float(gnorm))
     expected = jax.tree.map(lambda p, a, g: p - a[0] * g * scale, params.theta, params.alpha, grad)
     got = learner.adapt(params, demos0, 1)
     for a, b in zip(jax.tree.leaves(got), jax.tree.leaves(expected)):

@@ -40,7 +40,7 @@ from leafjax.presets import get_preset
 from leafjax.trainer import train_folds
 from tasks.registry import FAMILIES, make
 
-ITERATIONS, CHECKPOINT_EVERY, KEEP = 6, 2, 2  # checkpoints 2, 4, 6 are written; 4 and 6 are kept
+ITERATIONS, CHECKPOINT_EVERY = 8, 2  # checkpoints 2, 4, 6, 8 are written; the newest KEEP_CHECKPOINTS (3) are kept
 SAME = {"theta": 0.0, "phi": 0.0, "alpha": 0.0, "state": 0.0}
 
 
@@ -48,8 +48,7 @@ SAME = {"theta": 0.0, "phi": 0.0, "alpha": 0.0, "state": 0.0}
 def train_args(run_dir, data_dir, *extra) -> list[str]:
     """The train.py command line of the reference config (leaf-metric, so that phi is not empty)."""
     return ["--preset", "tiny", "--method", "leaf-metric", "--run-dir", str(run_dir), "--data-dir", str(data_dir),
-            "--iterations", str(ITERATIONS), "--checkpoint-every", str(CHECKPOINT_EVERY),
-            "--keep-checkpoints", str(KEEP), "--quiet", *extra]
+            "--iterations", str(ITERATIONS), "--checkpoint-every", str(CHECKPOINT_EVERY), "--quiet", *extra]
 
 
 def cli(main, argv, capsys) -> tuple[int, str]:
@@ -62,7 +61,7 @@ def latest_state(run_dir):
     """(TrainState, step) of a run's newest usable checkpoint."""
     cfg = checkpoint.read_config(run_dir)
     learner = Learner(cfg, make(cfg.data.family))
-    return checkpoint.restore_latest(checkpoint.manager(run_dir, cfg.keep_checkpoints), learner.init_state(cfg.seed))
+    return checkpoint.restore_latest(checkpoint.manager(run_dir), learner.init_state(cfg.seed))
 
 
 def max_abs_diff(a, b) -> float:
@@ -172,7 +171,7 @@ def test_sigkilled_run_restarted_is_bit_identical(reference, data_dir, tmp_path,
     assert metric_rows(run_dir) == metric_rows(reference)
 
 
-# ---- 2. damaged checkpoints, keep_checkpoints -----------------------------------------------
+# ---- 2. damaged checkpoints, KEEP_CHECKPOINTS -----------------------------------------------
 def truncate_largest(step_dir: Path) -> Path:
     victim = max((p for p in step_dir.rglob("*") if p.is_file()), key=lambda p: p.stat().st_size)
     os.truncate(victim, victim.stat().st_size // 2)
@@ -188,7 +187,8 @@ def delete_manifest(step_dir: Path) -> Path:
 @pytest.mark.slow
 def test_keep_checkpoints_is_honoured(reference):
     steps = sorted(int(p.name) for p in (reference / "checkpoints").iterdir())
-    assert steps == [ITERATIONS - CHECKPOINT_EVERY * i for i in reversed(range(KEEP))] == [4, 6]
+    keep = checkpoint.KEEP_CHECKPOINTS
+    assert steps == [ITERATIONS - CHECKPOINT_EVERY * i for i in reversed(range(keep))] == [4, 6, 8]
     assert all(checkpoint.damage(reference / "checkpoints" / str(s)) is None for s in steps)
 
 
@@ -196,19 +196,19 @@ def test_keep_checkpoints_is_honoured(reference):
 @pytest.mark.parametrize("damage", [truncate_largest, delete_manifest])
 def test_damaged_latest_checkpoint_falls_back(reference, data_dir, tmp_path, capsys, damage):
     run_dir = copy_run(reference, tmp_path)
-    victim = damage(run_dir / "checkpoints" / "6").relative_to(run_dir / "checkpoints" / "6")
-    skipped = f"skipping damaged checkpoint {run_dir / 'checkpoints' / '6'}: {victim}"
+    victim = damage(run_dir / "checkpoints" / "8").relative_to(run_dir / "checkpoints" / "8")
+    skipped = f"skipping damaged checkpoint {run_dir / 'checkpoints' / '8'}: {victim}"
 
     with pytest.warns(UserWarning) as warned:
         code, err = cli(eval_cli.main, [run_dir, "--episodes", "2"], capsys)
-    assert code == 0 and f"using checkpoint {run_dir / 'checkpoints' / '4'} (iteration 4)" in err
+    assert code == 0 and f"using checkpoint {run_dir / 'checkpoints' / '6'} (iteration 6)" in err
     assert any(str(w.message).startswith(skipped) for w in warned)
 
     with pytest.warns(UserWarning) as warned:
         assert train_cli.main(train_args(run_dir, data_dir)) == 0
     assert any(str(w.message).startswith(skipped) for w in warned)
-    assert (run_dir / "checkpoints.skipped" / "6" / victim.parent).is_dir()  # set aside, not deleted
-    assert sorted(os.listdir(run_dir / "checkpoints")) == ["4", "6"]
+    assert (run_dir / "checkpoints.skipped" / "8" / victim.parent).is_dir()  # set aside, not deleted
+    assert sorted(os.listdir(run_dir / "checkpoints")) == ["4", "6", "8"]
     assert param_diffs(reference, run_dir) == SAME
 
 
@@ -227,8 +227,8 @@ def test_nonfinite_flags_name_each_quantity():
 def poison_theta(restore_seeds):
     """``trainer.restore_seeds`` whose restored states have a NaN in theta's first array."""
 
-    def restore(learner, cfgs, mgrs):
-        states, start = restore_seeds(learner, cfgs, mgrs)
+    def restore(learner, cfgs, run_dirs, mgrs):
+        states, start = restore_seeds(learner, cfgs, run_dirs, mgrs)
         poison = lambda s: s.replace(params=s.params.replace(theta=jax.tree.map(
             lambda x: x.at[(0,) * x.ndim].set(jnp.nan), s.params.theta)))
         return [poison(s) for s in states], start
@@ -240,15 +240,15 @@ def poison_theta(restore_seeds):
 def test_nan_stops_the_run_and_keeps_the_last_checkpoint(reference, data_dir, tmp_path, capsys, monkeypatch):
     run_dir = copy_run(reference, tmp_path)
     monkeypatch.setattr(trainer, "restore_seeds", poison_theta(trainer.restore_seeds))
-    code, err = cli(train_cli.main, train_args(run_dir, data_dir, "--iterations", "8"), capsys)
+    code, err = cli(train_cli.main, train_args(run_dir, data_dir, "--iterations", "10"), capsys)
     assert code == 1 and len(error_lines(err)) == 1, err
-    assert "non-finite loss, meta-gradient, theta" in err and "at iteration 7" in err, err
-    assert "last checkpoint (iteration 6) is intact" in err
-    assert sorted(os.listdir(run_dir / "checkpoints")) == ["4", "6"]
-    assert checkpoint.damage(run_dir / "checkpoints" / "6") is None
+    assert "non-finite loss, meta-gradient, theta" in err and "at iteration 9" in err, err
+    assert "last checkpoint (iteration 8) is intact" in err
+    assert sorted(os.listdir(run_dir / "checkpoints")) == ["4", "6", "8"]
+    assert checkpoint.damage(run_dir / "checkpoints" / "8") is None
     assert max_abs_diff(latest_state(run_dir)[0], latest_state(reference)[0]) == 0.0
     last = metric_rows(run_dir)[-1]
-    assert last["iteration"] == "7" and "theta" in health.describe(float(last["nonfinite"]))
+    assert last["iteration"] == "9" and "theta" in health.describe(float(last["nonfinite"]))
 
 
 # ---- 4. bad demonstration files --------------------------------------------------------------
@@ -433,7 +433,7 @@ def test_eval_names_an_unknown_method_in_a_run(tmp_path, capsys):
     assert code == 2 and "valid: " in err and all(name in err for name in METHODS), err
 
 
-@pytest.mark.parametrize("flag", ["--checkpoint-every", "--keep-checkpoints", "--iterations"])
+@pytest.mark.parametrize("flag", ["--checkpoint-every", "--iterations"])
 def test_bookkeeping_counts_must_be_positive(tmp_path, capsys, flag):
     code, err = cli(train_cli.main, ["--preset", "tiny", "--run-dir", tmp_path / "run", flag, "0"], capsys)
     assert code == 2 and flag in err and not (tmp_path / "run").exists(), err
@@ -468,7 +468,7 @@ def test_no_task_in_both_training_and_heldout_folds(family_name, flaw, tmp_path,
     folds = [dataset.load_fold(path, k, family) for k in range(dataset.N_FOLDS)]
     assert sum(f.n_tasks for f in folds) == 50
     for heldout in range(dataset.N_FOLDS):
-        training = dataset.concat([folds[k] for k in train_folds(dataclasses.replace(cfg, heldout_fold=heldout))])
+        training = dataset.concat([folds[k] for k in train_folds(cfg, heldout)])
         shared = task_rows(training) & task_rows(folds[heldout])
         assert not shared, f"{len(shared)} task(s) of held-out fold {heldout} are also in training folds"
     # a validation fold is kept out of training too, and may not be the held-out one

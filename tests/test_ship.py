@@ -3,6 +3,7 @@ preset's config, and its count the one results/seeds scored."""
 
 import dataclasses
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -11,8 +12,8 @@ from clitools import last_json, run_process
 
 from experiments import ship
 from experiments.table import config_fingerprint
-from leafjax import checkpoint
-from leafjax.config import VERSION, from_dict, to_dict, to_json
+from leafjax import adapt, bc, checkpoint, dataset, demos, losses, meta, networks, ppo
+from leafjax.config import V3_CONSTANTS, VERSION, from_dict, to_dict, to_json
 from leafjax.errors import ConfigError, RunDirError
 from leafjax.evaluate import evaluate_runs
 from leafjax.presets import get_preset
@@ -48,9 +49,22 @@ def test_a_shipped_config_is_in_the_current_layout_and_its_manifest_fingerprint_
         assert entry["config_fingerprint"] == config_fingerprint(get_preset(entry["cell"])), name
 
 
+def _version_3(cfg) -> dict:
+    """``cfg`` as version 3 wrote it: the fields version 4 made constants at the constants' values."""
+    d = to_dict(cfg)
+    data = {**d["data"], **{k[5:]: v for k, v in V3_CONSTANTS.items() if k.startswith("data.")}}
+    return {**d, **{k: v for k, v in V3_CONSTANTS.items() if not k.startswith("data.")}, "init_from": "",
+            "keep_checkpoints": 3, "version": 3, "data": data}
+
+
+def _version_2(cfg) -> dict:
+    """``cfg`` as version 2 wrote it: version 3's layout and the init-from options at their defaults."""
+    return {**_version_3(cfg), "version": 2, "critic_base": "l2", "init_from_loss": False, "init_from_log_std": True}
+
+
 def _version_1(cfg) -> dict:
     """``cfg`` as version 1 wrote it: no version key, the removed fields at the values it behaves as."""
-    d = {k: v for k, v in to_dict(cfg).items() if k not in ("version", "meta_lr_scales")}
+    d = {k: v for k, v in _version_2(cfg).items() if k not in ("version", "meta_lr_scales")}
     (at, factor), = cfg.meta_lr_scales or ((0, 1.0),)
     cap = 1.25 if cfg.data.family in ("door", "mixed") else 1.0
     return {**d, "hidden": list(cfg.hidden), "meta_lr_drop_at": at, "meta_lr_drop": factor, "target_kl": 0.0,
@@ -76,11 +90,42 @@ def test_a_version_1_config_whose_removed_field_changed_behaviour_is_refused_nam
                                           ("init_from_log_std", False)])
 def test_a_version_2_config_upgrades_unless_an_init_from_option_changed_behaviour(field, value):
     """Version 3 replaced the init-from options by the warm start: at their old defaults they drop."""
-    v2 = {**to_dict(get_preset("door-gesture")), "version": 2, "critic_base": "l2", "init_from_loss": False,
-          "init_from_log_std": True}
+    v2 = _version_2(get_preset("door-gesture"))
     assert from_dict(v2) == get_preset("door-gesture")
     with pytest.raises(ConfigError, match=f"version 2: {field}="):
         from_dict({**v2, field: value})
+
+
+@pytest.mark.parametrize("preset", ["reacher-biased", "door-gesture", "pick-gesture", "tiny"])
+def test_a_version_3_config_upgrades_to_its_preset(preset):
+    """Version 4 made fields no preset, test or documented command set into module constants: at the
+    constants' values they drop; ``keep_checkpoints`` at any value (it changed nothing a run computed)."""
+    cfg = get_preset(preset)
+    assert from_dict(_version_3(cfg)) == cfg == from_dict({**_version_3(cfg), "keep_checkpoints": 5})
+
+
+@pytest.mark.parametrize("field, value", [("gamma", 0.99), ("ppo_clip", 0.3), ("inner_lr", 0.1), ("heldout_fold", 2),
+                                          ("init_from", "runs/mi{seed}"), ("data.aim_noise", 0.05)])
+def test_a_version_3_config_whose_constant_field_changed_behaviour_is_refused_naming_it(field, value):
+    def changed(d):
+        return {**d, "data": {**d["data"], field[5:]: value}} if field.startswith("data.") else {**d, field: value}
+
+    for version, layout in ((3, _version_3), (1, _version_1)):  # version 1 through the chain of upgrades
+        with pytest.raises(ConfigError, match=f"version {version}: {re.escape(field)}="):
+            from_dict(changed(layout(get_preset("door-gesture"))))
+
+
+def test_each_version_3_field_made_a_constant_is_at_its_constants_value():
+    """The upgrade accepts a version-3 field at the value version 4 behaves as: its constant's."""
+    assert V3_CONSTANTS == {
+        "mean_init_scale": networks.MEAN_INIT_SCALE, "inner_lr": adapt.INNER_LR, "inner_grad_clip": adapt.INNER_GRAD_CLIP,
+        "loss_hidden": losses.LOSS_HIDDEN, "weight_decay": meta.WEIGHT_DECAY, "meta_grad_clip": meta.META_GRAD_CLIP,
+        "ppo_clip": ppo.CLIP, "gamma": ppo.GAMMA, "gae_lambda": ppo.GAE_LAMBDA, "baseline_reg": ppo.BASELINE_REG,
+        "bc_lr": bc.BC_LR, "bc_many_steps": bc.BC_MANY_STEPS, "bc_batch": bc.BC_BATCH,
+        "heldout_fold": dataset.HELDOUT_FOLD,
+        "data.action_noise": demos.NOISY_ACTION_STD, "data.aim_noise": demos.NOISY_AIM_STD,
+    }
+    assert checkpoint.KEEP_CHECKPOINTS == 3  # version 3's default keep_checkpoints
 
 
 def test_verify_names_an_altered_missing_or_extra_file(tmp_path):

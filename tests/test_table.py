@@ -130,7 +130,7 @@ def test_a_fingerprint_names_a_definition_not_a_seed():
     fp = cells.config_fingerprint(cfg)
     assert cells.config_fingerprint(dataclasses.replace(cfg, seed=3)) == fp  # seeds share a definition
     assert cells.config_fingerprint(dataclasses.replace(cfg, validation_fold=0)) != fp
-    assert cells.config_fingerprint(dataclasses.replace(cfg, inner_lr=0.5)) != fp
+    assert cells.config_fingerprint(dataclasses.replace(cfg, n_meta=cfg.n_meta + 1)) != fp
     assert cells.config_fingerprint(dataclasses.replace(cfg, data=dataclasses.replace(cfg.data, bias_seed=5))) != fp
 
 

@@ -1,5 +1,5 @@
-"""Where a run starts: ``--init-from RUN`` (another run's theta) and ``--warm-start N`` (a meta-imitation
-stage in the run's own dir whose whole procedure starts LeaF, so that its first adaptation is the stage's)."""
+"""Where a run starts: ``--warm-start N`` (a meta-imitation stage in the run's own dir whose whole procedure
+starts LeaF, so that its first adaptation is the stage's)."""
 
 import dataclasses
 import shutil
@@ -17,33 +17,9 @@ from leafjax.methods import get_method
 from leafjax.presets import get_preset, with_method
 from leafjax.runs import run_params
 from leafjax.start import initial_state, warm_start_config, warm_start_dir
-from leafjax.trainer import train, train_checked
+from leafjax.trainer import train_checked
 from leafjax.types import Demos
 from tasks import make
-
-
-@pytest.mark.slow
-def test_init_from_takes_theta_and_refuses_another_shape(tiny_cfg, tmp_path):
-    source = dataclasses.replace(tiny_cfg, method="meta-imitation", iterations=2)
-    train(source, tmp_path / f"mi{tiny_cfg.seed}", quiet=True)
-    _, src = run_params(tmp_path / f"mi{tiny_cfg.seed}")
-    theta = src.theta
-    cfg = dataclasses.replace(tiny_cfg, method="leaf-critic", init_from=str(tmp_path / "mi{seed}"))
-    state = initial_state(Learner(cfg, make(cfg.data.family)), cfg)
-    for a, b in zip(jax.tree.leaves(state.params.theta), jax.tree.leaves(theta)):
-        np.testing.assert_array_equal(a, b)
-    # bench.time_to_success starts from the same state (it once started fresh, ignoring --init-from)
-    tts = start_state(Learner(cfg, make(cfg.data.family)), sharding.mesh_for(cfg))
-    for a, b in zip(jax.tree.leaves(tts.params), jax.tree.leaves(state.params)):
-        np.testing.assert_array_equal(a[0], b)
-    fresh = Learner(source, make(cfg.data.family)).init_state(source.seed).params.theta
-    assert any(not np.array_equal(a, b) for a, b in zip(jax.tree.leaves(theta), jax.tree.leaves(fresh)))
-    other_seed = dataclasses.replace(cfg, seed=tiny_cfg.seed + 1)  # "{seed}" names mi1, which does not exist
-    with pytest.raises(ConfigError, match="names no run directory"):
-        initial_state(Learner(other_seed, make(cfg.data.family)), other_seed)
-    wider = dataclasses.replace(cfg, hidden=(8,))
-    with pytest.raises(ConfigError, match="does not match"):
-        initial_state(Learner(wider, make(cfg.data.family)), wider)
 
 
 @pytest.mark.slow
@@ -81,6 +57,14 @@ def test_warm_start_trains_both_stages_in_one_run_dir_and_starts_as_the_stage(ti
         before = (run / "metrics.csv").read_text(), (warm_start_dir(run) / "metrics.csv").read_text()
         train_checked(cfg, run, quiet=True)  # both stages complete: resumed, nothing trained
         assert ((run / "metrics.csv").read_text(), (warm_start_dir(run) / "metrics.csv").read_text()) == before
+    # bench.time_to_success starts from train.py's state
+    tts = start_state(learner, sharding.mesh_for(cfg), run)
+    for a, b in zip(jax.tree.leaves(tts.params), jax.tree.leaves(params)):
+        np.testing.assert_array_equal(a[0], b)
+    # a stage whose policy has other shapes than the run's is refused, not half loaded
+    wider = dataclasses.replace(cfg, hidden=(8,))
+    with pytest.raises(ConfigError, match="does not match"):
+        initial_state(Learner(wider, family), wider, run)
     # a run stopped in its first stage resumes it only under the same config
     shutil.copytree(warm_start_dir(run), warm_start_dir(tmp_path / "stopped"))
     with pytest.raises(ConfigError, match="warm-start stage of another config .*n_meta"):
@@ -90,7 +74,6 @@ def test_warm_start_trains_both_stages_in_one_run_dir_and_starts_as_the_stage(ti
 @pytest.mark.parametrize(("change", "match"), [
     ({"method": "leaf-l2"}, "only leaf-critic and leaf-metric"),
     ({"method": "meta-imitation"}, "only leaf-critic and leaf-metric"),
-    ({"init_from": "somewhere"}, "give one"),
     ({"warm_start": -1}, "must be 0"),
 ])
 def test_warm_start_refuses_what_it_cannot_start(tiny_cfg, tmp_path, change, match):
