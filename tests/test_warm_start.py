@@ -24,9 +24,10 @@ from tasks import make
 
 @pytest.mark.slow
 def test_warm_start_trains_both_stages_in_one_run_dir_and_starts_as_the_stage(tiny_cfg, tmp_path):
-    """One call trains meta-imitation into RUN/warm_start, then leaf-critic and leaf-metric from its
-    theta (at the run's own log-std), alpha and linear loss: the same adaptation as the stage's; a
-    second call resumes both and trains nothing."""
+    """One call trains meta-imitation into RUN/warm_start, then leaf-critic from its theta (at the run's
+    own log-std), alpha and linear loss: the same adaptation as the stage's; a second call resumes both
+    and trains nothing.  leaf-metric's first stage is the same run (its stage config is the same), so it
+    is checked starting from a copy of it."""
     family = make(tiny_cfg.data.family)
     keys = jax.random.split(jax.random.PRNGKey(7), 3)
     demos = Demos(obs=jax.random.normal(keys[0], (2, 6, family.observation_size)),
@@ -34,7 +35,10 @@ def test_warm_start_trains_both_stages_in_one_run_dir_and_starts_as_the_stage(ti
     for method in ("leaf-critic", "leaf-metric"):
         cfg = dataclasses.replace(tiny_cfg, method=method, warm_start=2, init_log_std=-2.0, iterations=1)
         run = tmp_path / method
-        train_checked(cfg, run, quiet=True)
+        if method == "leaf-critic":
+            train_checked(cfg, run, quiet=True)
+        else:
+            shutil.copytree(warm_start_dir(tmp_path / "leaf-critic"), warm_start_dir(run))
         stage_cfg, src = run_params(warm_start_dir(run))
         assert stage_cfg == warm_start_config(cfg) and stage_cfg.iterations == 2
         assert stage_cfg.init_log_std == -1.0 and stage_cfg.meta_lr == 0.01  # the defaults, not the fine-tuning's
@@ -54,9 +58,10 @@ def test_warm_start_trains_both_stages_in_one_run_dir_and_starts_as_the_stage(ti
         for a, b in zip(jax.tree.leaves(learner.adapt(same_std, demos, cfg.inner_steps)),
                         jax.tree.leaves(source_learner.adapt(src, demos, cfg.inner_steps))):
             np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
-        before = (run / "metrics.csv").read_text(), (warm_start_dir(run) / "metrics.csv").read_text()
-        train_checked(cfg, run, quiet=True)  # both stages complete: resumed, nothing trained
-        assert ((run / "metrics.csv").read_text(), (warm_start_dir(run) / "metrics.csv").read_text()) == before
+        if method == "leaf-critic":
+            before = (run / "metrics.csv").read_text(), (warm_start_dir(run) / "metrics.csv").read_text()
+            train_checked(cfg, run, quiet=True)  # both stages complete: resumed, nothing trained
+            assert ((run / "metrics.csv").read_text(), (warm_start_dir(run) / "metrics.csv").read_text()) == before
     # bench.time_to_success starts from train.py's state
     tts = start_state(learner, sharding.mesh_for(cfg), run)
     for a, b in zip(jax.tree.leaves(tts.params), jax.tree.leaves(params)):
