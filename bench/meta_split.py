@@ -63,7 +63,7 @@ def measure(name: str, learner: Learner, train_set, repeats: int, results: Resul
     thetas = run("adapt", lambda *a: leaf.adapt_tasks(learner, *a), state.params, demos)
     traj, _ = run("rollout", lambda *a: leaf.rollout_tasks(learner, *a, cfg.envs_per_task), thetas,  # as the step
                   state.params.theta, tasks, key_roll)
-    batch = run("gae", lambda *a: leaf.meta_batch(cfg, *a), demos, perfect, traj)
+    batch = run("gae", leaf.meta_batch, demos, perfect, traj)
     run("updates", lambda *a: leaf.meta_updates(learner, leaf.ppo_loss, *a), state.params, state.opt_state, batch)
     n_steps = env_steps(learner.cfg, learner.family)
     whole = time_train_step(learner, train_set, repeats=repeats)

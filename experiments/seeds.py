@@ -50,6 +50,18 @@ def seed_config(preset: str, seed: int, validation_fold: int | None, method: str
     return cfg if validation_fold is None else dataclasses.replace(cfg, validation_fold=validation_fold)
 
 
+def setting_value(text: str, old):
+    """``--set``'s VALUE as the field's type: JSON (``4000``, ``0.003``, ``true``, ``[[1500, 0.1]]``) where it
+    parses, else the text itself; a list becomes a tuple (of tuples) as tuple fields hold them."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError:
+        return text
+    if isinstance(old, tuple) and isinstance(value, list):
+        return tuple(tuple(v) if isinstance(v, list) else v for v in value)
+    return float(value) if isinstance(old, float) and isinstance(value, int) else value
+
+
 def with_settings(cfg: Config, settings: list[str]) -> Config:
     """``cfg`` with each ``FIELD=VALUE`` (``data.FIELD=VALUE`` for the dataset's) set: a development
     candidate, scored on the validation fold before a preset adopts it."""
@@ -59,8 +71,7 @@ def with_settings(cfg: Config, settings: list[str]) -> Config:
         owner = cfg.data if section == "data" else cfg
         if not sep or section not in ("", "data") or field not in {f.name for f in dataclasses.fields(owner)}:
             raise SystemExit(f"--set {setting}: expected FIELD=VALUE or data.FIELD=VALUE with a field of the config")
-        old = getattr(owner, field)
-        new = dataclasses.replace(owner, **{field: type(old)(value) if old is not None else value})
+        new = dataclasses.replace(owner, **{field: setting_value(value, getattr(owner, field))})
         cfg = dataclasses.replace(cfg, data=new) if section == "data" else new
     return cfg
 
@@ -69,7 +80,7 @@ def cell_name(preset: str, method: str | None, settings: list[str] = ()) -> str:
     """What a result and its run dirs are called: the preset, or ``P+METHOD`` for another row of it, and
     ``~FIELD-VALUE`` for each setting of a development candidate."""
     name = preset if method is None or method == get_preset(preset).method else f"{preset}+{method}"
-    return name + "".join(f"~{s.rpartition('.')[2].replace('=', '-')}" for s in settings)
+    return name + "".join(f"~{key.rpartition('.')[2]}-{value}" for key, _, value in (s.partition("=") for s in settings))
 
 
 def run_root(runs: Path, preset: str, validation_fold: int | None) -> Path:
@@ -113,8 +124,8 @@ def evaluate(name: str, dirs: list[Path], cfg: Config, episodes: int, root: Path
     adapted, control = evaluate_runs_at_steps(dirs, [None, 0], fold=fold, episodes=episodes, log=lambda *_: None)
     seeds = [seed_record(a, c) for a, c in zip(adapted, control)]
     record = read_train_record(root) or {}
-    preset = name.split("+")[0]
-    baseline = name != preset
+    preset = re.split(r"[+~]", name)[0]
+    baseline = "+" in name
     return {
         "preset": preset,
         "method": cfg.method,

@@ -49,7 +49,7 @@ def rollout_tasks(learner: Learner, thetas, theta, tasks, key: jax.Array, envs: 
     return jax.vmap(roll)(thetas, tasks, jax.random.split(key, learner.cfg.tasks_per_batch))
 
 
-def advantages(cfg: Config, traj: Trajectory) -> jax.Array:
+def advantages(traj: Trajectory) -> jax.Array:
     """One task's GAE against a closed-form linear baseline, normalised: ``[T, E]``."""
     returns = ppo.discounted_returns(traj.rewards, ppo.GAMMA)
     values = ppo.linear_baseline(traj.obs, returns, ppo.BASELINE_REG)
@@ -57,10 +57,10 @@ def advantages(cfg: Config, traj: Trajectory) -> jax.Array:
     return ppo.normalise(adv)
 
 
-def meta_batch(cfg: Config, demos: Demos, perfect: Demos, traj: Trajectory) -> MetaBatch:
+def meta_batch(demos: Demos, perfect: Demos, traj: Trajectory) -> MetaBatch:
     """The rollouts ``[B, T, E, ...]`` with their per-task GAE advantages, ready for the meta-updates."""
     return MetaBatch(demos=demos, obs=traj.obs, actions=traj.actions, logp_old=traj.logp,
-                     advantages=jax.vmap(lambda t: advantages(cfg, t))(traj), perfect=perfect)
+                     advantages=jax.vmap(advantages)(traj), perfect=perfect)
 
 
 def ppo_loss(learner: Learner, params: MetaParams, batch: MetaBatch):
@@ -143,7 +143,7 @@ def make_outer_step(learner: Learner, outer_loss, envs: int, shard=keep):
         tasks, demos, perfect = shard(sample_tasks(cfg, data, key_tasks))
         thetas = adapt_tasks(learner, state.params, demos)
         traj, pre = shard(rollout_tasks(learner, thetas, state.params.theta, tasks, key_roll, envs))
-        batch = shard(meta_batch(cfg, demos, perfect, traj))
+        batch = shard(meta_batch(demos, perfect, traj))
         (params, opt_state), (loss, aux, grad_norm) = meta_updates(learner, outer_loss, state.params,
                                                                    state.opt_state, batch)
         metrics = step_metrics(traj, pre, params, loss, aux, grad_norm)

@@ -88,8 +88,6 @@ class Learner:
         )
 
 
-
-
 def make_optimizer(cfg: Config) -> optax.GradientTransformation:
     """The meta-optimiser: the meta-gradient clipped to global norm ``META_GRAD_CLIP``, then AdamW at
     :func:`meta_lr_schedule`'s rate."""

@@ -7,8 +7,8 @@ import sys
 
 from leafjax.config import Config, DataConfig
 from leafjax.demos import FLAWS
-from leafjax.methods import METHODS, get_method
-from leafjax.start import warm_start_config
+from leafjax.methods import METHODS
+from leafjax.start import takes_warm_start, warm_start_config
 from tasks.registry import FAMILIES, check_name
 
 # Why each setting is what it is: one line here, the findings in docs/experiment-log.md.
@@ -104,7 +104,7 @@ def with_method(cfg: Config, method: str) -> Config:
     """A preset's row of another method (a table's baseline): the same data and settings.  A warm-started
     preset's other methods train from scratch, at its first stage's settings, unless they take a warm
     start too (leaf-critic, leaf-metric)."""
-    if cfg.warm_start and get_method(method).loss not in ("critic", "metric"):
+    if cfg.warm_start and not takes_warm_start(method):
         cfg = dataclasses.replace(warm_start_config(cfg), iterations=cfg.iterations)
     return dataclasses.replace(cfg, method=method)
 

@@ -16,7 +16,7 @@ import jax.numpy as jnp
 
 from leafjax.config import Config
 from leafjax.errors import ConfigError
-from leafjax.meta import Learner, loss_name
+from leafjax.meta import LINEAR_BASED, Learner, loss_name
 from leafjax.methods import get_method
 from leafjax.runs import require_run_dir, run_config_changes, run_params
 
@@ -34,11 +34,16 @@ def warm_start_config(cfg: Config) -> Config:
                                **{f: getattr(defaults, f) for f in SECOND_STAGE_FIELDS})
 
 
+def takes_warm_start(method: str) -> bool:
+    """Whether ``method``'s learned loss has a linear base to take a meta-imitation stage's loss."""
+    return (get_method(method).loss or "l2") in LINEAR_BASED
+
+
 def check_warm_start(cfg: Config) -> None:
     """A warm start needs a LeaF method whose learned loss has a linear base to take meta-imitation's loss."""
     if cfg.warm_start < 0:
         raise ConfigError(f"--warm-start {cfg.warm_start}: must be 0 (none) or a number of iterations")
-    if cfg.warm_start and get_method(cfg.method).loss not in ("critic", "metric"):
+    if cfg.warm_start and not takes_warm_start(cfg.method):
         raise ConfigError(f"--warm-start {cfg.warm_start}: only leaf-critic and leaf-metric start from a "
                           f"meta-imitation stage (method {cfg.method})")
 

@@ -43,7 +43,7 @@ def setup(tiny_cfg, fold0):
     thetas = jax.jit(jax.vmap(learner.adapt, (None, 0, None)), static_argnums=2)(params, dem, cfg.inner_steps)
     roll = lambda th, t, k: rollout(family, learner.policy_mean, th, t, k, 3)
     traj = jax.jit(jax.vmap(roll))(thetas, task, jax.random.split(jax.random.PRNGKey(1), 2))
-    adv = jax.jit(jax.vmap(lambda t: leaf.advantages(cfg, t)))(traj)
+    adv = jax.jit(jax.vmap(leaf.advantages))(traj)
     batch = MetaBatch(demos=dem, obs=traj.obs, actions=traj.actions, logp_old=traj.logp, advantages=adv,
                       perfect=jax.tree.map(lambda x: x[idx], fold0.perfect))
     return cfg, family, learner, params, batch

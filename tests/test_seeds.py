@@ -79,3 +79,15 @@ def test_a_baseline_row_of_the_preset_is_its_own_cell_without_a_bar(workdir):
     run = workdir / "results" / "runs" / "recipes" / "tiny+bc-few" / "seed1"
     assert checkpoint.read_config(run) == dataclasses.replace(get_preset("tiny"), seed=1, method="bc-few")
     assert "| tiny+bc-few | 4 | - |" in (workdir / "results" / "seeds" / "summary.md").read_text()
+
+
+def test_set_takes_each_fields_type_and_names_the_candidate():
+    """--set VALUE parses as JSON into the field's type ('false' is False, a list a tuple), and the
+    candidate's name keeps the whole value (0.003, not 003)."""
+    from experiments.seeds import cell_name, seed_config, with_settings
+
+    cfg = with_settings(seed_config("reacher-biased", 0, 3), ["data.n_tasks=4000", "first_order=false",
+                                                                "meta_lr=0.003", "meta_lr_scales=[[1500, 0.5]]"])
+    assert (cfg.data.n_tasks, cfg.first_order, cfg.meta_lr, cfg.meta_lr_scales) == (4000, False, 0.003, ((1500, 0.5),))
+    assert cell_name("reacher-biased", None, ["data.n_tasks=4000", "meta_lr=0.003"]) == \
+        "reacher-biased~n_tasks-4000~meta_lr-0.003"
