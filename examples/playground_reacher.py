@@ -41,7 +41,7 @@ from experiments.common import RESULTS
 from leafjax import progress
 from leafjax.config import Config, DataConfig
 from tasks.playground import PlaygroundFamily
-from tasks.reacher import LINK_LENGTH, _wrap, inverse_kinematics
+from tasks.reacher import LINK_LENGTH, inverse_kinematics, wrap_angle
 
 REACH = 2 * LINK_LENGTH  # the suite's arm: shoulder->wrist 0.12 m, wrist->finger 0.12 m
 TARGET_RADII = (0.05, 0.20)  # m: the suite's reset draws the target's radius uniform in this range
@@ -120,7 +120,7 @@ def expert(env, state, task: TargetTask, aim_offset: jax.Array) -> jax.Array:
     q, qvel = data.qpos, data.qvel
     goal = inverse_kinematics(task.target + aim_offset, q)
     wrist_limit = env._wrist_upper
-    error = jnp.stack([_wrap(goal[0] - q[0]), jnp.clip(goal[1], -wrist_limit, wrist_limit) - q[1]])
+    error = jnp.stack([wrap_angle(goal[0] - q[0]), jnp.clip(goal[1], -wrist_limit, wrist_limit) - q[1]])
     return jnp.clip(jnp.array(EXPERT_KP) * error - jnp.array(EXPERT_KD) * qvel, -1.0, 1.0)
 
 

@@ -62,7 +62,7 @@ _XML = planar_scene(
 ReacherTask = TargetsTask  # targets [2, 2]
 
 
-def _wrap(angle: jax.Array) -> jax.Array:
+def wrap_angle(angle: jax.Array) -> jax.Array:
     """``angle`` wrapped into [-pi, pi)."""
     return (angle + jnp.pi) % (2 * jnp.pi) - jnp.pi
 
@@ -80,7 +80,7 @@ def inverse_kinematics(point: jax.Array, qpos: jax.Array) -> jax.Array:
         LINK_LENGTH * jnp.sin(elbow), LINK_LENGTH * (1 + jnp.cos(elbow))
     )
     solutions = jnp.stack([shoulder, elbow], axis=-1)  # [2 solutions, 2 joints]
-    distance = jnp.sum(jnp.abs(_wrap(solutions - qpos)), axis=-1)
+    distance = jnp.sum(jnp.abs(wrap_angle(solutions - qpos)), axis=-1)
     return solutions[jnp.argmin(distance)]
 
 
@@ -147,5 +147,5 @@ class Reacher(TaskFamily):
         the arm settles there and halts, or, for a point out of reach, points straight at it.
         """
         qpos = state.pipeline_state.qpos
-        error = _wrap(inverse_kinematics(task.goal + aim_offset, qpos) - qpos)
+        error = wrap_angle(inverse_kinematics(task.goal + aim_offset, qpos) - qpos)
         return jnp.clip(EXPERT_GAIN * error / MAX_JOINT_SPEED, -1.0, 1.0)
